@@ -1,0 +1,620 @@
+//! The energy level (paper Sec. 4.1): epsilon-greedy Q-learning over (playing | charging) x
+//! battery level 6..0, actions play / go to dock, trained in a simulated environment.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{check_finite, check_range, join, ConfigError, Validate};
+use crate::policy::EpsilonGreedy;
+use crate::qtable::QTable;
+
+/// Battery levels 0 (nearly empty) ..= 6 (full).
+pub const LEVELS: usize = 7;
+pub const MAX_LEVEL: u8 = 6;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    Playing = 0,
+    Charging = 1,
+}
+
+impl Mode {
+    pub const ALL: [Mode; 2] = [Mode::Playing, Mode::Charging];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Mode::Playing => "playing",
+            Mode::Charging => "charging",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EnergyAction {
+    Play = 0,
+    GoToDock = 1,
+}
+
+impl EnergyAction {
+    pub const ALL: [EnergyAction; 2] = [EnergyAction::Play, EnergyAction::GoToDock];
+
+    pub fn from_index(i: usize) -> Self {
+        Self::ALL[i]
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            EnergyAction::Play => "play",
+            EnergyAction::GoToDock => "go_to_dock",
+        }
+    }
+}
+
+/// The state index of (mode, level) in the energy table.
+pub fn state_index(mode: Mode, level: u8) -> usize {
+    debug_assert!(level <= MAX_LEVEL);
+    mode as usize * LEVELS + level as usize
+}
+
+/// Labels of the table's states, in index order: `playing/0` .. `playing/6`, `charging/0` ..
+pub fn state_labels() -> Vec<String> {
+    Mode::ALL
+        .iter()
+        .flat_map(|m| (0..LEVELS).map(move |l| format!("{}/{l}", m.label())))
+        .collect()
+}
+
+pub fn action_labels() -> Vec<String> {
+    EnergyAction::ALL
+        .iter()
+        .map(|a| a.label().to_string())
+        .collect()
+}
+
+/// Q-learning hyper-parameters; the defaults are the paper's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LearningParams {
+    pub learning_rate: f64,
+    pub discount: f64,
+    pub initial_epsilon: f64,
+    pub epsilon_decay: f64,
+    pub max_steps: u32,
+    pub episodes: u32,
+}
+
+impl Default for LearningParams {
+    fn default() -> Self {
+        LearningParams {
+            learning_rate: 0.1,
+            discount: 0.9,
+            initial_epsilon: 0.3,
+            epsilon_decay: 0.99,
+            max_steps: 500,
+            episodes: 200,
+        }
+    }
+}
+
+impl Validate for LearningParams {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        check_range(p, "learning_rate", self.learning_rate, 0.0, 1.0, true)?;
+        check_range(p, "discount", self.discount, 0.0, 1.0, false)?;
+        check_range(p, "initial_epsilon", self.initial_epsilon, 0.0, 1.0, false)?;
+        check_range(p, "epsilon_decay", self.epsilon_decay, 0.0, 1.0, true)?;
+        if self.max_steps == 0 {
+            return Err(ConfigError::new(join(p, "max_steps"), "must be at least 1"));
+        }
+        if self.episodes == 0 {
+            return Err(ConfigError::new(join(p, "episodes"), "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The simulated environment. Rewards are the paper's; the paper is silent on how fast playing
+/// drains the battery and how fast the dock refills it, so those two are ours (see README).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvironmentParams {
+    /// Reward for choosing play (paper: +100).
+    pub play_reward: f64,
+    /// Reward for choosing go to dock (paper: -100).
+    pub dock_reward: f64,
+    /// On depletion the reward is `-depletion_penalty_per_step x steps since the robot last left
+    /// the dock` (paper: 100).
+    pub depletion_penalty_per_step: f64,
+    /// Probability that one play step drops the battery by one level (ours: 0.2, so a level
+    /// lasts 5 steps on average and a full pack about 30).
+    pub drain_probability: f64,
+    /// Levels one step at the dock restores, capped at 6 (ours: 2).
+    pub charge_levels_per_step: u8,
+}
+
+impl Default for EnvironmentParams {
+    fn default() -> Self {
+        EnvironmentParams {
+            play_reward: 100.0,
+            dock_reward: -100.0,
+            depletion_penalty_per_step: 100.0,
+            drain_probability: 0.2,
+            charge_levels_per_step: 2,
+        }
+    }
+}
+
+impl Validate for EnvironmentParams {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        check_finite(p, "play_reward", self.play_reward)?;
+        check_finite(p, "dock_reward", self.dock_reward)?;
+        check_range(
+            p,
+            "depletion_penalty_per_step",
+            self.depletion_penalty_per_step,
+            0.0,
+            f64::MAX,
+            false,
+        )?;
+        check_range(
+            p,
+            "drain_probability",
+            self.drain_probability,
+            0.0,
+            1.0,
+            true,
+        )?;
+        if !(1..=MAX_LEVEL).contains(&self.charge_levels_per_step) {
+            return Err(ConfigError::new(
+                join(p, "charge_levels_per_step"),
+                format!(
+                    "{} is outside [1, {MAX_LEVEL}]",
+                    self.charge_levels_per_step
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Maps a battery voltage to a level: `level_min_voltage[i]` is the lowest voltage of level
+/// `i + 1`; below the first entry is level 0. The defaults suit MiRo-E's 4.8 V (4-cell NiMH)
+/// pack: level 6 from 5.2 V (a fresh charge reads 5.2-5.6 V), 0.2 V a level, level 1 from
+/// 4.2 V (1.05 V a cell, the usual NiMH cut-off). The boundary between levels 1 and 2, where the
+/// paper's Q-values invert, is then 4.4 V, the paper's threshold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VoltageMap {
+    pub level_min_voltage: Vec<f64>,
+}
+
+impl Default for VoltageMap {
+    fn default() -> Self {
+        VoltageMap {
+            level_min_voltage: vec![4.2, 4.4, 4.6, 4.8, 5.0, 5.2],
+        }
+    }
+}
+
+impl Validate for VoltageMap {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        let key = join(p, "level_min_voltage");
+        let v = &self.level_min_voltage;
+        if v.len() != MAX_LEVEL as usize {
+            return Err(ConfigError::new(
+                key,
+                format!(
+                    "needs {MAX_LEVEL} voltages (the lowest voltage of levels 1..6), found {}",
+                    v.len()
+                ),
+            ));
+        }
+        for (i, x) in v.iter().enumerate() {
+            if !(x.is_finite() && *x > 0.0) {
+                return Err(ConfigError::new(
+                    format!("{key}[{i}]"),
+                    format!("{x} is not a positive voltage"),
+                ));
+            }
+            if i > 0 && *x <= v[i - 1] {
+                return Err(ConfigError::new(
+                    format!("{key}[{i}]"),
+                    format!(
+                        "voltages must rise strictly with the level: {x} follows {}",
+                        v[i - 1]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl VoltageMap {
+    /// The battery level of a voltage (which the caller has checked is finite).
+    pub fn level(&self, voltage: f64) -> u8 {
+        self.level_min_voltage
+            .iter()
+            .take_while(|b| voltage >= **b)
+            .count() as u8
+    }
+
+    /// The voltage below which the robot is at `level` or lower: the upper boundary of `level`.
+    pub fn upper_boundary(&self, level: u8) -> Option<f64> {
+        self.level_min_voltage.get(level as usize).copied()
+    }
+}
+
+/// `config/energy.yaml`: everything the energy level is configured by.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnergyConfig {
+    pub learning: LearningParams,
+    pub environment: EnvironmentParams,
+    pub voltage_map: VoltageMap,
+}
+
+impl Validate for EnergyConfig {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        self.learning.validate(&join(p, "learning"))?;
+        self.environment.validate(&join(p, "environment"))?;
+        self.voltage_map.validate(&join(p, "voltage_map"))
+    }
+}
+
+impl EnergyConfig {
+    /// The hyper-parameters a table records it was learned with.
+    pub fn hyperparameters(&self) -> Vec<(String, f64)> {
+        let l = &self.learning;
+        let e = &self.environment;
+        [
+            ("learning_rate", l.learning_rate),
+            ("discount", l.discount),
+            ("initial_epsilon", l.initial_epsilon),
+            ("epsilon_decay", l.epsilon_decay),
+            ("max_steps", l.max_steps as f64),
+            ("episodes", l.episodes as f64),
+            ("play_reward", e.play_reward),
+            ("dock_reward", e.dock_reward),
+            ("depletion_penalty_per_step", e.depletion_penalty_per_step),
+            ("drain_probability", e.drain_probability),
+            ("charge_levels_per_step", e.charge_levels_per_step as f64),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
+    }
+}
+
+/// The whole of `config/energy.yaml`: the section under its top-level key `energy`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnergyFile {
+    pub energy: EnergyConfig,
+}
+
+impl Validate for EnergyFile {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        self.energy.validate(&join(p, "energy"))
+    }
+}
+
+/// One transition of the simulated environment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transition {
+    pub next_state: usize,
+    pub reward: f64,
+    pub terminal: bool,
+}
+
+/// The paper's simulated environment. Play: reward +100, the robot is (or becomes) playing,
+/// and with `drain_probability` the battery drops a level; reaching level 0 while playing ends
+/// the episode with the depletion penalty instead. Go to dock: reward -100, the robot is at the
+/// dock and the battery gains `charge_levels_per_step` levels. The step counter for the penalty
+/// counts play steps since the robot last left the dock and resets at the dock.
+#[derive(Debug, Clone)]
+pub struct EnergyEnv {
+    params: EnvironmentParams,
+    pub mode: Mode,
+    pub level: u8,
+    pub steps_since_dock: u32,
+}
+
+impl EnergyEnv {
+    /// The initial state: playing at level 6.
+    pub fn new(params: EnvironmentParams) -> Self {
+        EnergyEnv {
+            params,
+            mode: Mode::Playing,
+            level: MAX_LEVEL,
+            steps_since_dock: 0,
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.mode = Mode::Playing;
+        self.level = MAX_LEVEL;
+        self.steps_since_dock = 0;
+    }
+
+    pub fn state(&self) -> usize {
+        state_index(self.mode, self.level)
+    }
+
+    pub fn step<R: Rng + ?Sized>(&mut self, action: EnergyAction, rng: &mut R) -> Transition {
+        match action {
+            EnergyAction::Play => {
+                self.mode = Mode::Playing;
+                self.steps_since_dock += 1;
+                if rng.gen::<f64>() < self.params.drain_probability {
+                    self.level = self.level.saturating_sub(1);
+                }
+                if self.level == 0 {
+                    let penalty =
+                        self.params.depletion_penalty_per_step * self.steps_since_dock as f64;
+                    Transition {
+                        next_state: self.state(),
+                        reward: -penalty,
+                        terminal: true,
+                    }
+                } else {
+                    Transition {
+                        next_state: self.state(),
+                        reward: self.params.play_reward,
+                        terminal: false,
+                    }
+                }
+            }
+            EnergyAction::GoToDock => {
+                self.mode = Mode::Charging;
+                self.steps_since_dock = 0;
+                self.level = (self.level + self.params.charge_levels_per_step).min(MAX_LEVEL);
+                Transition {
+                    next_state: self.state(),
+                    reward: self.params.dock_reward,
+                    terminal: false,
+                }
+            }
+        }
+    }
+}
+
+/// Per-episode figures of a training run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeStats {
+    pub steps: u32,
+    pub total_reward: f64,
+    pub depleted: bool,
+    pub epsilon: f64,
+}
+
+/// The result of a training run.
+#[derive(Debug, Clone)]
+pub struct Trained {
+    pub table: QTable,
+    pub episodes: Vec<EpisodeStats>,
+    pub final_epsilon: f64,
+}
+
+/// Trains a fresh table with epsilon-greedy Q-learning, as the paper's simulation does.
+pub fn train<R: Rng + ?Sized>(cfg: &EnergyConfig, rng: &mut R) -> Trained {
+    let mut table = QTable::new(2 * LEVELS, 2);
+    let mut stats = Vec::with_capacity(cfg.learning.episodes as usize);
+    let final_epsilon = train_into(&mut table, cfg, rng, |s| stats.push(s));
+    Trained {
+        table,
+        episodes: stats,
+        final_epsilon,
+    }
+}
+
+/// Trains `table` in place, calling `on_episode` after every episode; returns the final epsilon.
+pub fn train_into<R: Rng + ?Sized>(
+    table: &mut QTable,
+    cfg: &EnergyConfig,
+    rng: &mut R,
+    mut on_episode: impl FnMut(EpisodeStats),
+) -> f64 {
+    let l = &cfg.learning;
+    let mut policy = EpsilonGreedy {
+        epsilon: l.initial_epsilon,
+        decay: l.epsilon_decay,
+    };
+    let mut env = EnergyEnv::new(cfg.environment.clone());
+    for _ in 0..l.episodes {
+        env.reset();
+        let mut total = 0.0;
+        let mut steps = 0;
+        let mut depleted = false;
+        while steps < l.max_steps {
+            let s = env.state();
+            let a = policy.choose(table.row(s), rng);
+            let t = env.step(EnergyAction::from_index(a), rng);
+            table.update(
+                s,
+                a,
+                t.reward,
+                (!t.terminal).then_some(t.next_state),
+                l.learning_rate,
+                l.discount,
+            );
+            total += t.reward;
+            steps += 1;
+            if t.terminal {
+                depleted = true;
+                break;
+            }
+        }
+        on_episode(EpisodeStats {
+            steps,
+            total_reward: total,
+            depleted,
+            epsilon: policy.epsilon,
+        });
+        policy.end_episode();
+    }
+    policy.epsilon
+}
+
+/// Q(play) and Q(go to dock) in the playing state, indexed by level 0..=6.
+pub fn playing_q(table: &QTable) -> ([f64; LEVELS], [f64; LEVELS]) {
+    let mut play = [0.0; LEVELS];
+    let mut dock = [0.0; LEVELS];
+    for level in 0..LEVELS {
+        let row = table.row(state_index(Mode::Playing, level as u8));
+        play[level] = row[EnergyAction::Play as usize];
+        dock[level] = row[EnergyAction::GoToDock as usize];
+    }
+    (play, dock)
+}
+
+/// The learned charging threshold: the highest level at which, while playing, Q(go to dock)
+/// exceeds Q(play). `None` when the table never prefers the dock.
+pub fn threshold_level(table: &QTable) -> Option<u8> {
+    let (play, dock) = playing_q(table);
+    (0..LEVELS)
+        .rev()
+        .find(|&l| dock[l] > play[l])
+        .map(|l| l as u8)
+}
+
+/// The learned threshold with its voltage band.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Threshold {
+    /// Highest level at which the dock is preferred while playing.
+    pub level: u8,
+    /// The voltage below which the robot is at `level`: where it decides to go and charge.
+    pub voltage: Option<f64>,
+    /// True when play is preferred at every level above `level` (a single, clean inversion).
+    pub clean: bool,
+}
+
+pub fn threshold(table: &QTable, map: &VoltageMap) -> Option<Threshold> {
+    let level = threshold_level(table)?;
+    let (play, dock) = playing_q(table);
+    let clean = (level as usize + 1..LEVELS).all(|l| play[l] > dock[l]);
+    Some(Threshold {
+        level,
+        voltage: map.upper_boundary(level),
+        clean,
+    })
+}
+
+/// A decision read off a learned table, with the reason for it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Decision {
+    pub action: EnergyAction,
+    pub mode: Mode,
+    pub level: u8,
+    pub voltage: f64,
+    pub q_play: f64,
+    pub q_dock: f64,
+}
+
+/// The runtime policy: the greedy action for a live voltage (already checked to be a sane,
+/// finite reading) and the robot's motion state.
+pub fn decide(table: &QTable, map: &VoltageMap, voltage: f64, mode: Mode) -> Decision {
+    let level = map.level(voltage);
+    let s = state_index(mode, level);
+    let row = table.row(s);
+    Decision {
+        action: EnergyAction::from_index(table.greedy(s)),
+        mode,
+        level,
+        voltage,
+        q_play: row[EnergyAction::Play as usize],
+        q_dock: row[EnergyAction::GoToDock as usize],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn voltage_map_levels_and_boundaries() {
+        let m = VoltageMap::default();
+        assert_eq!(m.level(3.0), 0);
+        assert_eq!(m.level(4.2), 1);
+        assert_eq!(m.level(4.39), 1);
+        assert_eq!(m.level(4.4), 2);
+        assert_eq!(m.level(5.6), 6);
+        assert_eq!(m.upper_boundary(1), Some(4.4));
+        assert_eq!(m.upper_boundary(6), None);
+    }
+
+    #[test]
+    fn environment_follows_the_paper() {
+        let p = EnvironmentParams {
+            drain_probability: 1.0,
+            ..Default::default()
+        };
+        let mut env = EnergyEnv::new(p);
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        assert_eq!(env.state(), state_index(Mode::Playing, 6));
+        let t = env.step(EnergyAction::Play, &mut rng);
+        assert_eq!((t.reward, t.terminal, env.level), (100.0, false, 5));
+        let t = env.step(EnergyAction::GoToDock, &mut rng);
+        assert_eq!((t.reward, env.mode, env.level), (-100.0, Mode::Charging, 6));
+        for _ in 0..5 {
+            env.step(EnergyAction::Play, &mut rng);
+        }
+        let t = env.step(EnergyAction::Play, &mut rng);
+        // Six play steps since leaving the dock: penalty 600.
+        assert_eq!((t.reward, t.terminal, env.level), (-600.0, true, 0));
+    }
+
+    #[test]
+    fn same_seed_same_table_bit_for_bit() {
+        let cfg = EnergyConfig::default();
+        let a = train(&cfg, &mut ChaCha8Rng::seed_from_u64(42)).table;
+        let b = train(&cfg, &mut ChaCha8Rng::seed_from_u64(42)).table;
+        let c = train(&cfg, &mut ChaCha8Rng::seed_from_u64(43)).table;
+        let bits = |q: &QTable| q.rows().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b));
+        assert_ne!(bits(&a), bits(&c));
+    }
+
+    #[test]
+    fn decision_reads_the_table() {
+        let mut t = QTable::new(2 * LEVELS, 2);
+        t.set(state_index(Mode::Playing, 1), 1, 5.0);
+        let m = VoltageMap::default();
+        let d = decide(&t, &m, 4.3, Mode::Playing);
+        assert_eq!(
+            (d.action, d.level, d.q_dock),
+            (EnergyAction::GoToDock, 1, 5.0)
+        );
+        assert_eq!(
+            decide(&t, &m, 4.5, Mode::Playing).action,
+            EnergyAction::Play
+        );
+        let th = threshold(&t, &m).unwrap();
+        assert_eq!((th.level, th.voltage, th.clean), (1, Some(4.4), false));
+    }
+
+    #[test]
+    fn validation_names_keys() {
+        let mut c = EnergyConfig::default();
+        c.learning.learning_rate = -0.5;
+        assert_eq!(
+            c.validate("energy").unwrap_err().key,
+            "energy.learning.learning_rate"
+        );
+        let mut c = EnergyConfig::default();
+        c.voltage_map.level_min_voltage[3] = 4.5;
+        assert_eq!(
+            c.validate("energy").unwrap_err().key,
+            "energy.voltage_map.level_min_voltage[3]"
+        );
+        let mut c = EnergyConfig::default();
+        c.learning.discount = 1.5;
+        assert_eq!(
+            c.validate("energy").unwrap_err().key,
+            "energy.learning.discount"
+        );
+    }
+}

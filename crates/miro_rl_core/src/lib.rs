@@ -1,0 +1,21 @@
+//! The learning core of miro_rl. It knows nothing of ROS, clocks or files: callers pass in
+//! time, randomness and text, and get back decisions, events and text.
+//!
+//! - [`qtable`]: a dense Q-table and the Q-learning update (paper Eq. 1).
+//! - [`policy`]: epsilon-greedy and softmax selection (a stable form of Eq. 2).
+//! - [`energy`]: the energy level: the simulated environment, training, the threshold, decisions.
+//! - [`engagement`]: the engagement level: per-person softmax Q-learning driven by touch events.
+//! - [`persona`]: synthetic users for the engagement level, and its simulation.
+//! - [`table_file`]: the YAML form of a learned table.
+//! - [`config`]: config errors that name their key.
+
+pub mod config;
+pub mod energy;
+pub mod engagement;
+pub mod persona;
+pub mod policy;
+pub mod qtable;
+pub mod table_file;
+
+pub use config::{ConfigError, Validate};
+pub use qtable::QTable;

@@ -1,0 +1,377 @@
+//! The file side of miro_rl: every read and write of a config or a table goes through here.
+//!
+//! - Saves are atomic: write a temporary file in the same folder, fsync it, rename it over the
+//!   target, fsync the folder. A crash at any point leaves the old file or the new one.
+//! - Loads never modify the file, and refuse (with the path in the error) anything that is not
+//!   a table of the expected kind and labels.
+
+use std::fmt;
+use std::fs::{self, File};
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use miro_rl_core::config::{from_yaml, ConfigError, Validate};
+use miro_rl_core::table_file::{TableError, TableFile, TableKind};
+use miro_rl_core::QTable;
+use serde::de::DeserializeOwned;
+
+#[derive(Debug)]
+pub enum StoreError {
+    Io {
+        path: PathBuf,
+        op: &'static str,
+        source: io::Error,
+    },
+    Config {
+        path: PathBuf,
+        source: ConfigError,
+    },
+    Table {
+        path: PathBuf,
+        source: TableError,
+    },
+}
+
+impl fmt::Display for StoreError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StoreError::Io { path, op, source } => {
+                write!(f, "cannot {op} {}: {source}", path.display())
+            }
+            StoreError::Config { path, source } => write!(f, "{}: {source}", path.display()),
+            StoreError::Table { path, source } => write!(
+                f,
+                "{}: refused: {source} (the file was left untouched)",
+                path.display()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for StoreError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            StoreError::Io { source, .. } => Some(source),
+            StoreError::Config { source, .. } => Some(source),
+            StoreError::Table { source, .. } => Some(source),
+        }
+    }
+}
+
+fn io_err<'a>(path: &'a Path, op: &'static str) -> impl FnOnce(io::Error) -> StoreError + 'a {
+    move |source| StoreError::Io {
+        path: path.to_path_buf(),
+        op,
+        source,
+    }
+}
+
+/// Reads and validates a config file; errors name the file and the key.
+pub fn load_config<T: DeserializeOwned + Validate>(path: &Path) -> Result<T, StoreError> {
+    let text = fs::read_to_string(path).map_err(io_err(path, "read"))?;
+    from_yaml(&text, "").map_err(|source| StoreError::Config {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads a table file and checks it against the learner's kind and labels.
+pub fn load_table(
+    path: &Path,
+    kind: TableKind,
+    states: &[String],
+    actions: &[String],
+) -> Result<(TableFile, QTable), StoreError> {
+    let text = fs::read_to_string(path).map_err(|e| match e.kind() {
+        io::ErrorKind::InvalidData => StoreError::Table {
+            path: path.to_path_buf(),
+            source: TableError::Parse("not UTF-8 text".into()),
+        },
+        _ => StoreError::Io {
+            path: path.to_path_buf(),
+            op: "read",
+            source: e,
+        },
+    })?;
+    let table_err = |source| StoreError::Table {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = TableFile::from_yaml(&text).map_err(table_err)?;
+    let table = file.table(kind, states, actions).map_err(table_err)?;
+    Ok((file, table))
+}
+
+/// Like [`load_table`], but a missing file is `Ok(None)`.
+pub fn load_table_if_present(
+    path: &Path,
+    kind: TableKind,
+    states: &[String],
+    actions: &[String],
+) -> Result<Option<(TableFile, QTable)>, StoreError> {
+    match load_table(path, kind, states, actions) {
+        Err(StoreError::Io { source, .. }) if source.kind() == io::ErrorKind::NotFound => Ok(None),
+        other => other.map(Some),
+    }
+}
+
+/// Saves a table atomically.
+pub fn save_table(path: &Path, file: &TableFile) -> Result<(), StoreError> {
+    write_atomic(path, file.to_yaml().as_bytes())
+}
+
+/// Writes `bytes` to `path` so that readers (and a crash) see the old content or the new one,
+/// never a mix: temporary file in the same folder, fsync, rename, fsync of the folder.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    write_atomic_with(path, bytes, |_| Ok(()))
+}
+
+/// The steps of an atomic write, with a hook called after each (used by tests to simulate a
+/// crash: a hook error stops the write right there, as a kill would).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    Created,
+    PartlyWritten,
+    Written,
+    Synced,
+    Renamed,
+}
+
+pub fn write_atomic_with(
+    path: &Path,
+    bytes: &[u8],
+    mut hook: impl FnMut(Stage) -> io::Result<()>,
+) -> Result<(), StoreError> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    fs::create_dir_all(&dir).map_err(io_err(&dir, "create folder"))?;
+    let name = path.file_name().ok_or_else(|| StoreError::Io {
+        path: path.to_path_buf(),
+        op: "save to",
+        source: io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
+    })?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut f = File::create(&tmp)?;
+        hook(Stage::Created)?;
+        let half = bytes.len() / 2;
+        f.write_all(&bytes[..half])?;
+        hook(Stage::PartlyWritten)?;
+        f.write_all(&bytes[half..])?;
+        hook(Stage::Written)?;
+        f.sync_all()?;
+        hook(Stage::Synced)?;
+        fs::rename(&tmp, path)?;
+        hook(Stage::Renamed)?;
+        // The rename is durable once the folder entry is.
+        File::open(&dir)?.sync_all()
+    })();
+    result.map_err(|source| {
+        let _ = fs::remove_file(&tmp);
+        StoreError::Io {
+            path: path.to_path_buf(),
+            op: "save",
+            source,
+        }
+    })
+}
+
+/// The file name of a person's engagement table.
+pub fn person_table_name(person: &str) -> String {
+    format!("engagement_{person}.yaml")
+}
+
+/// The person ids that have a table in `dir`, sorted.
+pub fn person_tables(dir: &Path) -> Result<Vec<String>, StoreError> {
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(vec![]),
+        Err(e) => {
+            return Err(StoreError::Io {
+                path: dir.to_path_buf(),
+                op: "list",
+                source: e,
+            })
+        }
+    };
+    let mut ids: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            Some(
+                name.strip_prefix("engagement_")?
+                    .strip_suffix(".yaml")?
+                    .to_string(),
+            )
+        })
+        .collect();
+    ids.sort();
+    Ok(ids)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use miro_rl_core::energy::{self, EnergyFile};
+
+    fn energy_file(v: f64) -> TableFile {
+        let mut q = QTable::new(14, 2);
+        q.set(0, 0, v);
+        TableFile::new(
+            TableKind::Energy,
+            energy::state_labels(),
+            energy::action_labels(),
+            vec![],
+            &q,
+        )
+    }
+
+    fn load(path: &Path) -> Result<(TableFile, QTable), StoreError> {
+        load_table(
+            path,
+            TableKind::Energy,
+            &energy::state_labels(),
+            &energy::action_labels(),
+        )
+    }
+
+    #[test]
+    fn save_then_load() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("sub/energy.yaml");
+        save_table(&p, &energy_file(1.5)).unwrap();
+        assert_eq!(load(&p).unwrap().1.get(0, 0), 1.5);
+        assert_eq!(
+            fs::read_dir(p.parent().unwrap()).unwrap().count(),
+            1,
+            "no temporary file left"
+        );
+    }
+
+    #[test]
+    fn an_interrupted_save_leaves_the_old_table_or_the_new_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("energy.yaml");
+        for crash_at in [
+            Stage::Created,
+            Stage::PartlyWritten,
+            Stage::Written,
+            Stage::Synced,
+            Stage::Renamed,
+        ] {
+            save_table(&p, &energy_file(1.0)).unwrap();
+            let old = fs::read(&p).unwrap();
+            let new_file = energy_file(2.0);
+            let r = write_atomic_with(&p, new_file.to_yaml().as_bytes(), |s| {
+                if s == crash_at {
+                    Err(io::Error::other("killed"))
+                } else {
+                    Ok(())
+                }
+            });
+            assert!(r.is_err());
+            let now = fs::read(&p).unwrap();
+            let v = load(&p).unwrap().1.get(0, 0);
+            if crash_at == Stage::Renamed {
+                assert_eq!(v, 2.0);
+                assert_eq!(now, new_file.to_yaml().as_bytes());
+            } else {
+                assert_eq!(now, old, "crash at {crash_at:?} changed the table");
+            }
+        }
+    }
+
+    #[test]
+    fn corrupt_tables_are_refused_and_left_byte_for_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("energy.yaml");
+        let good = energy_file(3.0).to_yaml();
+        let mut cases: Vec<Vec<u8>> = vec![
+            good.as_bytes()[..good.len() / 3].to_vec(),
+            good.as_bytes()[..good.len() - 5].to_vec(),
+            b"\xff\xfe\x00garbage\x01".to_vec(),
+            b"just: [some, yaml]\n".to_vec(),
+            vec![],
+        ];
+        cases.push(good.replace("go_to_dock", "sleep").into_bytes());
+        cases.push(
+            good.replace("kind: energy", "kind: engagement")
+                .into_bytes(),
+        );
+        for bytes in cases {
+            fs::write(&p, &bytes).unwrap();
+            let e = load(&p).unwrap_err();
+            assert!(matches!(e, StoreError::Table { .. }), "{e}");
+            assert!(e.to_string().contains("energy.yaml"), "{e}");
+            assert_eq!(
+                fs::read(&p).unwrap(),
+                bytes,
+                "the refused file was modified"
+            );
+        }
+    }
+
+    #[test]
+    fn missing_is_none_not_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let r =
+            load_table_if_present(&dir.path().join("x.yaml"), TableKind::Energy, &[], &[]).unwrap();
+        assert!(r.is_none());
+    }
+
+    #[test]
+    fn config_errors_name_file_and_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("energy.yaml");
+        let cases = [
+            (
+                "energy:\n  learning:\n    learning_rate: -0.1\n",
+                "energy.learning.learning_rate",
+            ),
+            (
+                "energy:\n  learning:\n    discount: 1.5\n",
+                "energy.learning.discount",
+            ),
+            (
+                "energy:\n  learning:\n    episodes: many\n",
+                "energy.learning.episodes",
+            ),
+            (
+                "energy:\n  learning:\n    learnin_rate: 0.1\n",
+                "learnin_rate",
+            ),
+            (
+                "energy:\n  voltage_map:\n    level_min_voltage: [4.2, 4.4, 4.3, 4.8, 5.0, 5.2]\n",
+                "level_min_voltage[2]",
+            ),
+        ];
+        for (text, key) in cases {
+            fs::write(&p, text).unwrap();
+            let e = load_config::<EnergyFile>(&p).unwrap_err().to_string();
+            assert!(
+                e.contains("energy.yaml") && e.contains(key),
+                "{text:?} gave {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn person_tables_are_listed() {
+        let dir = tempfile::tempdir().unwrap();
+        for n in [
+            "engagement_bob.yaml",
+            "engagement_alice.yaml",
+            "energy.yaml",
+            ".engagement_x.yaml.tmp1",
+        ] {
+            fs::write(dir.path().join(n), "").unwrap();
+        }
+        assert_eq!(person_tables(dir.path()).unwrap(), vec!["alice", "bob"]);
+    }
+}
