@@ -14,10 +14,7 @@ pub struct ConfigError {
 
 impl ConfigError {
     pub fn new(key: impl Into<String>, problem: impl Into<String>) -> Self {
-        ConfigError {
-            key: key.into(),
-            problem: problem.into(),
-        }
+        ConfigError { key: key.into(), problem: problem.into() }
     }
 }
 
@@ -40,10 +37,7 @@ pub trait Validate {
 
 /// Parses a YAML document into a config section and validates it. Unknown keys and wrong types
 /// are refused by serde (`deny_unknown_fields`); the error names the key path.
-pub fn from_yaml<T: DeserializeOwned + Validate>(
-    text: &str,
-    prefix: &str,
-) -> Result<T, ConfigError> {
+pub fn from_yaml<T: DeserializeOwned + Validate>(text: &str, prefix: &str) -> Result<T, ConfigError> {
     let value: T = serde_yaml::from_str(text).map_err(|e| yaml_error(&e, prefix))?;
     value.validate(prefix)?;
     Ok(value)
@@ -58,9 +52,7 @@ pub fn yaml_error(e: &serde_yaml::Error, prefix: &str) -> ConfigError {
             return ConfigError::new(join(prefix, path), rest);
         }
     }
-    let key = unknown_field(&text)
-        .map(|f| join(prefix, f))
-        .unwrap_or_else(|| prefix.to_string());
+    let key = unknown_field(&text).map(|f| join(prefix, f)).unwrap_or_else(|| prefix.to_string());
     ConfigError::new(key, text)
 }
 
@@ -78,28 +70,14 @@ pub fn join(prefix: &str, key: &str) -> String {
 }
 
 /// `value` must be a finite number in `[lo, hi]`; `open_lo` excludes `lo` itself.
-pub fn check_range(
-    prefix: &str,
-    key: &str,
-    value: f64,
-    lo: f64,
-    hi: f64,
-    open_lo: bool,
-) -> Result<(), ConfigError> {
+pub fn check_range(prefix: &str, key: &str, value: f64, lo: f64, hi: f64, open_lo: bool) -> Result<(), ConfigError> {
     let ok = value.is_finite() && value <= hi && (value > lo || (!open_lo && value == lo));
     if ok {
         Ok(())
     } else {
         let lo_bracket = if open_lo { '(' } else { '[' };
-        let hi_text = if hi.is_infinite() {
-            "inf)".to_string()
-        } else {
-            format!("{hi}]")
-        };
-        Err(ConfigError::new(
-            join(prefix, key),
-            format!("{value} is outside {lo_bracket}{lo}, {hi_text}"),
-        ))
+        let hi_text = if hi.is_infinite() { "inf)".to_string() } else { format!("{hi}]") };
+        Err(ConfigError::new(join(prefix, key), format!("{value} is outside {lo_bracket}{lo}, {hi_text}")))
     }
 }
 

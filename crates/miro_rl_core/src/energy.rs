@@ -60,17 +60,11 @@ pub fn state_index(mode: Mode, level: u8) -> usize {
 
 /// Labels of the table's states, in index order: `playing/0` .. `playing/6`, `charging/0` ..
 pub fn state_labels() -> Vec<String> {
-    Mode::ALL
-        .iter()
-        .flat_map(|m| (0..LEVELS).map(move |l| format!("{}/{l}", m.label())))
-        .collect()
+    Mode::ALL.iter().flat_map(|m| (0..LEVELS).map(move |l| format!("{}/{l}", m.label()))).collect()
 }
 
 pub fn action_labels() -> Vec<String> {
-    EnergyAction::ALL
-        .iter()
-        .map(|a| a.label().to_string())
-        .collect()
+    EnergyAction::ALL.iter().map(|a| a.label().to_string()).collect()
 }
 
 /// Q-learning hyper-parameters; the defaults are the paper's.
@@ -149,29 +143,12 @@ impl Validate for EnvironmentParams {
     fn validate(&self, p: &str) -> Result<(), ConfigError> {
         check_finite(p, "play_reward", self.play_reward)?;
         check_finite(p, "dock_reward", self.dock_reward)?;
-        check_range(
-            p,
-            "depletion_penalty_per_step",
-            self.depletion_penalty_per_step,
-            0.0,
-            f64::MAX,
-            false,
-        )?;
-        check_range(
-            p,
-            "drain_probability",
-            self.drain_probability,
-            0.0,
-            1.0,
-            true,
-        )?;
+        check_range(p, "depletion_penalty_per_step", self.depletion_penalty_per_step, 0.0, f64::MAX, false)?;
+        check_range(p, "drain_probability", self.drain_probability, 0.0, 1.0, true)?;
         if !(1..=MAX_LEVEL).contains(&self.charge_levels_per_step) {
             return Err(ConfigError::new(
                 join(p, "charge_levels_per_step"),
-                format!(
-                    "{} is outside [1, {MAX_LEVEL}]",
-                    self.charge_levels_per_step
-                ),
+                format!("{} is outside [1, {MAX_LEVEL}]", self.charge_levels_per_step),
             ));
         }
         Ok(())
@@ -191,9 +168,7 @@ pub struct VoltageMap {
 
 impl Default for VoltageMap {
     fn default() -> Self {
-        VoltageMap {
-            level_min_voltage: vec![4.2, 4.4, 4.6, 4.8, 5.0, 5.2],
-        }
+        VoltageMap { level_min_voltage: vec![4.2, 4.4, 4.6, 4.8, 5.0, 5.2] }
     }
 }
 
@@ -204,26 +179,17 @@ impl Validate for VoltageMap {
         if v.len() != MAX_LEVEL as usize {
             return Err(ConfigError::new(
                 key,
-                format!(
-                    "needs {MAX_LEVEL} voltages (the lowest voltage of levels 1..6), found {}",
-                    v.len()
-                ),
+                format!("needs {MAX_LEVEL} voltages (the lowest voltage of levels 1..6), found {}", v.len()),
             ));
         }
         for (i, x) in v.iter().enumerate() {
             if !(x.is_finite() && *x > 0.0) {
-                return Err(ConfigError::new(
-                    format!("{key}[{i}]"),
-                    format!("{x} is not a positive voltage"),
-                ));
+                return Err(ConfigError::new(format!("{key}[{i}]"), format!("{x} is not a positive voltage")));
             }
             if i > 0 && *x <= v[i - 1] {
                 return Err(ConfigError::new(
                     format!("{key}[{i}]"),
-                    format!(
-                        "voltages must rise strictly with the level: {x} follows {}",
-                        v[i - 1]
-                    ),
+                    format!("voltages must rise strictly with the level: {x} follows {}", v[i - 1]),
                 ));
             }
         }
@@ -234,10 +200,7 @@ impl Validate for VoltageMap {
 impl VoltageMap {
     /// The battery level of a voltage (which the caller has checked is finite).
     pub fn level(&self, voltage: f64) -> u8 {
-        self.level_min_voltage
-            .iter()
-            .take_while(|b| voltage >= **b)
-            .count() as u8
+        self.level_min_voltage.iter().take_while(|b| voltage >= **b).count() as u8
     }
 
     /// The voltage below which the robot is at `level` or lower: the upper boundary of `level`.
@@ -324,12 +287,7 @@ pub struct EnergyEnv {
 impl EnergyEnv {
     /// The initial state: playing at level 6.
     pub fn new(params: EnvironmentParams) -> Self {
-        EnergyEnv {
-            params,
-            mode: Mode::Playing,
-            level: MAX_LEVEL,
-            steps_since_dock: 0,
-        }
+        EnergyEnv { params, mode: Mode::Playing, level: MAX_LEVEL, steps_since_dock: 0 }
     }
 
     pub fn reset(&mut self) {
@@ -351,30 +309,17 @@ impl EnergyEnv {
                     self.level = self.level.saturating_sub(1);
                 }
                 if self.level == 0 {
-                    let penalty =
-                        self.params.depletion_penalty_per_step * self.steps_since_dock as f64;
-                    Transition {
-                        next_state: self.state(),
-                        reward: -penalty,
-                        terminal: true,
-                    }
+                    let penalty = self.params.depletion_penalty_per_step * self.steps_since_dock as f64;
+                    Transition { next_state: self.state(), reward: -penalty, terminal: true }
                 } else {
-                    Transition {
-                        next_state: self.state(),
-                        reward: self.params.play_reward,
-                        terminal: false,
-                    }
+                    Transition { next_state: self.state(), reward: self.params.play_reward, terminal: false }
                 }
             }
             EnergyAction::GoToDock => {
                 self.mode = Mode::Charging;
                 self.steps_since_dock = 0;
                 self.level = (self.level + self.params.charge_levels_per_step).min(MAX_LEVEL);
-                Transition {
-                    next_state: self.state(),
-                    reward: self.params.dock_reward,
-                    terminal: false,
-                }
+                Transition { next_state: self.state(), reward: self.params.dock_reward, terminal: false }
             }
         }
     }
@@ -402,11 +347,7 @@ pub fn train<R: Rng + ?Sized>(cfg: &EnergyConfig, rng: &mut R) -> Trained {
     let mut table = QTable::new(2 * LEVELS, 2);
     let mut stats = Vec::with_capacity(cfg.learning.episodes as usize);
     let final_epsilon = train_into(&mut table, cfg, rng, |s| stats.push(s));
-    Trained {
-        table,
-        episodes: stats,
-        final_epsilon,
-    }
+    Trained { table, episodes: stats, final_epsilon }
 }
 
 /// Trains `table` in place, calling `on_episode` after every episode; returns the final epsilon.
@@ -417,10 +358,7 @@ pub fn train_into<R: Rng + ?Sized>(
     mut on_episode: impl FnMut(EpisodeStats),
 ) -> f64 {
     let l = &cfg.learning;
-    let mut policy = EpsilonGreedy {
-        epsilon: l.initial_epsilon,
-        decay: l.epsilon_decay,
-    };
+    let mut policy = EpsilonGreedy { epsilon: l.initial_epsilon, decay: l.epsilon_decay };
     let mut env = EnergyEnv::new(cfg.environment.clone());
     for _ in 0..l.episodes {
         env.reset();
@@ -431,14 +369,7 @@ pub fn train_into<R: Rng + ?Sized>(
             let s = env.state();
             let a = policy.choose(table.row(s), rng);
             let t = env.step(EnergyAction::from_index(a), rng);
-            table.update(
-                s,
-                a,
-                t.reward,
-                (!t.terminal).then_some(t.next_state),
-                l.learning_rate,
-                l.discount,
-            );
+            table.update(s, a, t.reward, (!t.terminal).then_some(t.next_state), l.learning_rate, l.discount);
             total += t.reward;
             steps += 1;
             if t.terminal {
@@ -446,12 +377,7 @@ pub fn train_into<R: Rng + ?Sized>(
                 break;
             }
         }
-        on_episode(EpisodeStats {
-            steps,
-            total_reward: total,
-            depleted,
-            epsilon: policy.epsilon,
-        });
+        on_episode(EpisodeStats { steps, total_reward: total, depleted, epsilon: policy.epsilon });
         policy.end_episode();
     }
     policy.epsilon
@@ -473,10 +399,7 @@ pub fn playing_q(table: &QTable) -> ([f64; LEVELS], [f64; LEVELS]) {
 /// exceeds Q(play). `None` when the table never prefers the dock.
 pub fn threshold_level(table: &QTable) -> Option<u8> {
     let (play, dock) = playing_q(table);
-    (0..LEVELS)
-        .rev()
-        .find(|&l| dock[l] > play[l])
-        .map(|l| l as u8)
+    (0..LEVELS).rev().find(|&l| dock[l] > play[l]).map(|l| l as u8)
 }
 
 /// The learned threshold with its voltage band.
@@ -494,11 +417,7 @@ pub fn threshold(table: &QTable, map: &VoltageMap) -> Option<Threshold> {
     let level = threshold_level(table)?;
     let (play, dock) = playing_q(table);
     let clean = (level as usize + 1..LEVELS).all(|l| play[l] > dock[l]);
-    Some(Threshold {
-        level,
-        voltage: map.upper_boundary(level),
-        clean,
-    })
+    Some(Threshold { level, voltage: map.upper_boundary(level), clean })
 }
 
 /// A decision read off a learned table, with the reason for it.
@@ -548,10 +467,7 @@ mod tests {
 
     #[test]
     fn environment_follows_the_paper() {
-        let p = EnvironmentParams {
-            drain_probability: 1.0,
-            ..Default::default()
-        };
+        let p = EnvironmentParams { drain_probability: 1.0, ..Default::default() };
         let mut env = EnergyEnv::new(p);
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         assert_eq!(env.state(), state_index(Mode::Playing, 6));
@@ -584,14 +500,8 @@ mod tests {
         t.set(state_index(Mode::Playing, 1), 1, 5.0);
         let m = VoltageMap::default();
         let d = decide(&t, &m, 4.3, Mode::Playing);
-        assert_eq!(
-            (d.action, d.level, d.q_dock),
-            (EnergyAction::GoToDock, 1, 5.0)
-        );
-        assert_eq!(
-            decide(&t, &m, 4.5, Mode::Playing).action,
-            EnergyAction::Play
-        );
+        assert_eq!((d.action, d.level, d.q_dock), (EnergyAction::GoToDock, 1, 5.0));
+        assert_eq!(decide(&t, &m, 4.5, Mode::Playing).action, EnergyAction::Play);
         let th = threshold(&t, &m).unwrap();
         assert_eq!((th.level, th.voltage, th.clean), (1, Some(4.4), false));
     }
@@ -600,21 +510,12 @@ mod tests {
     fn validation_names_keys() {
         let mut c = EnergyConfig::default();
         c.learning.learning_rate = -0.5;
-        assert_eq!(
-            c.validate("energy").unwrap_err().key,
-            "energy.learning.learning_rate"
-        );
+        assert_eq!(c.validate("energy").unwrap_err().key, "energy.learning.learning_rate");
         let mut c = EnergyConfig::default();
         c.voltage_map.level_min_voltage[3] = 4.5;
-        assert_eq!(
-            c.validate("energy").unwrap_err().key,
-            "energy.voltage_map.level_min_voltage[3]"
-        );
+        assert_eq!(c.validate("energy").unwrap_err().key, "energy.voltage_map.level_min_voltage[3]");
         let mut c = EnergyConfig::default();
         c.learning.discount = 1.5;
-        assert_eq!(
-            c.validate("energy").unwrap_err().key,
-            "energy.learning.discount"
-        );
+        assert_eq!(c.validate("energy").unwrap_err().key, "energy.learning.discount");
     }
 }

@@ -25,12 +25,8 @@ pub enum MotionState {
 }
 
 impl MotionState {
-    pub const ALL: [MotionState; 4] = [
-        MotionState::Inactive,
-        MotionState::TrackingBall,
-        MotionState::RespondingToSound,
-        MotionState::DetectingFace,
-    ];
+    pub const ALL: [MotionState; 4] =
+        [MotionState::Inactive, MotionState::TrackingBall, MotionState::RespondingToSound, MotionState::DetectingFace];
 
     pub fn from_index(i: usize) -> Option<Self> {
         Self::ALL.get(i).copied()
@@ -55,11 +51,8 @@ pub enum EngageAction {
 }
 
 impl EngageAction {
-    pub const ALL: [EngageAction; 3] = [
-        EngageAction::TrackBall,
-        EngageAction::RespondToSound,
-        EngageAction::DetectFace,
-    ];
+    pub const ALL: [EngageAction; 3] =
+        [EngageAction::TrackBall, EngageAction::RespondToSound, EngageAction::DetectFace];
 
     pub fn from_index(i: usize) -> Option<Self> {
         Self::ALL.get(i).copied()
@@ -87,17 +80,11 @@ pub const N_STATES: usize = 4;
 pub const N_ACTIONS: usize = 3;
 
 pub fn state_labels() -> Vec<String> {
-    MotionState::ALL
-        .iter()
-        .map(|s| s.label().to_string())
-        .collect()
+    MotionState::ALL.iter().map(|s| s.label().to_string()).collect()
 }
 
 pub fn action_labels() -> Vec<String> {
-    EngageAction::ALL
-        .iter()
-        .map(|a| a.label().to_string())
-        .collect()
+    EngageAction::ALL.iter().map(|a| a.label().to_string()).collect()
 }
 
 /// What happens when the recognised face is not a registered person.
@@ -162,44 +149,15 @@ impl Validate for EngagementConfig {
     fn validate(&self, p: &str) -> Result<(), ConfigError> {
         check_range(p, "learning_rate", self.learning_rate, 0.0, 1.0, true)?;
         check_range(p, "discount", self.discount, 0.0, 1.0, false)?;
-        check_range(
-            p,
-            "initial_temperature",
-            self.initial_temperature,
-            0.0,
-            1e9,
-            true,
-        )?;
-        check_range(
-            p,
-            "temperature_discount",
-            self.temperature_discount,
-            0.0,
-            1.0,
-            true,
-        )?;
-        check_range(
-            p,
-            "min_temperature",
-            self.min_temperature,
-            0.0,
-            self.initial_temperature,
-            true,
-        )?;
+        check_range(p, "initial_temperature", self.initial_temperature, 0.0, 1e9, true)?;
+        check_range(p, "temperature_discount", self.temperature_discount, 0.0, 1.0, true)?;
+        check_range(p, "min_temperature", self.min_temperature, 0.0, self.initial_temperature, true)?;
         check_range(p, "head_pat_reward", self.head_pat_reward, -1e6, 1e6, false)?;
-        check_range(
-            p,
-            "action_duration",
-            self.action_duration,
-            0.0,
-            3600.0,
-            true,
-        )?;
+        check_range(p, "action_duration", self.action_duration, 0.0, 3600.0, true)?;
         check_range(p, "reward_window", self.reward_window, 0.0, 3600.0, false)?;
         for (i, id) in self.persons.iter().enumerate() {
-            validate_person_id(id).map_err(|e| {
-                ConfigError::new(format!("{}[{i}]", join(p, "persons")), e.to_string())
-            })?;
+            validate_person_id(id)
+                .map_err(|e| ConfigError::new(format!("{}[{i}]", join(p, "persons")), e.to_string()))?;
         }
         Ok(())
     }
@@ -270,10 +228,7 @@ pub fn validate_person_id(id: &str) -> Result<(), PersonIdError> {
     if id.len() > 64 {
         return Err(PersonIdError::TooLong(id.len()));
     }
-    if let Some(c) = id
-        .chars()
-        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.')))
-    {
+    if let Some(c) = id.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))) {
         return Err(PersonIdError::BadCharacter(c));
     }
     if id.starts_with('_') || id.starts_with('.') {
@@ -416,13 +371,7 @@ impl EngagementLearner {
         if cfg.unknown_person == UnknownPerson::Guest {
             persons.insert(GUEST.to_string(), PersonModel::new(&cfg));
         }
-        EngagementLearner {
-            cfg,
-            persons,
-            episode: None,
-            paused: false,
-            frozen: false,
-        }
+        EngagementLearner { cfg, persons, episode: None, paused: false, frozen: false }
     }
 
     pub fn config(&self) -> &EngagementConfig {
@@ -435,8 +384,7 @@ impl EngagementLearner {
         if self.persons.contains_key(id) {
             return Ok(false);
         }
-        self.persons
-            .insert(id.to_string(), PersonModel::new(&self.cfg));
+        self.persons.insert(id.to_string(), PersonModel::new(&self.cfg));
         Ok(true)
     }
 
@@ -498,20 +446,12 @@ impl EngagementLearner {
 
     /// Handles one input at time `now`, then advances: closes a step whose reward window has
     /// passed, and chooses the next action when none is under way.
-    pub fn handle<R: Rng + ?Sized>(
-        &mut self,
-        input: Input,
-        now: f64,
-        rng: &mut R,
-        out: &mut Vec<Event>,
-    ) {
+    pub fn handle<R: Rng + ?Sized>(&mut self, input: Input, now: f64, rng: &mut R, out: &mut Vec<Event>) {
         match input {
             Input::PersonSeen(id) => {
                 if self.episode.is_none() && !self.paused && validate_person_id(&id).is_ok() {
                     if let Some(person) = self.table_for(&id) {
-                        out.push(Event::EpisodeStarted {
-                            person: person.clone(),
-                        });
+                        out.push(Event::EpisodeStarted { person: person.clone() });
                         self.episode = Some(Episode {
                             seen_as: id,
                             person,
@@ -543,15 +483,9 @@ impl EngagementLearner {
                 if let (Some(e), false, false) = (&self.episode, self.paused, self.frozen) {
                     let mut s = self.softmax(self.persons[&e.person].temperature);
                     s.discount();
-                    let model = self
-                        .persons
-                        .get_mut(&e.person)
-                        .expect("episode person has a model");
+                    let model = self.persons.get_mut(&e.person).expect("episode person has a model");
                     model.temperature = s.temperature;
-                    out.push(Event::TemperatureDiscounted {
-                        person: e.person.clone(),
-                        temperature: s.temperature,
-                    });
+                    out.push(Event::TemperatureDiscounted { person: e.person.clone(), temperature: s.temperature });
                 }
             }
             Input::EndSignal => {
@@ -591,17 +525,10 @@ impl EngagementLearner {
         }
         let model = &self.persons[&e.person];
         let probabilities = model.probabilities(e.state);
-        let index = if self.frozen {
-            model.table.greedy(e.state as usize)
-        } else {
-            crate::policy::sample(&probabilities, rng)
-        };
+        let index =
+            if self.frozen { model.table.greedy(e.state as usize) } else { crate::policy::sample(&probabilities, rng) };
         let action = EngageAction::from_index(index).expect("three actions");
-        e.pending = Some(Pending {
-            state: e.state,
-            action,
-            started_at: now,
-        });
+        e.pending = Some(Pending { state: e.state, action, started_at: now });
         out.push(Event::ActionChosen {
             person: e.person.clone(),
             state: e.state,
@@ -612,11 +539,7 @@ impl EngagementLearner {
     }
 
     fn complete_step(&mut self, rewarded: bool, out: &mut Vec<Event>) {
-        let reward = if rewarded {
-            self.cfg.head_pat_reward
-        } else {
-            0.0
-        };
+        let reward = if rewarded { self.cfg.head_pat_reward } else { 0.0 };
         let updated = !self.frozen && (rewarded || self.cfg.learn_unrewarded_steps);
         let Some(e) = self.episode.as_mut() else {
             return;
@@ -626,10 +549,7 @@ impl EngagementLearner {
         e.state = next_state;
         e.steps += 1;
         e.total_reward += reward;
-        let model = self
-            .persons
-            .get_mut(&e.person)
-            .expect("episode person has a model");
+        let model = self.persons.get_mut(&e.person).expect("episode person has a model");
         model.steps += 1;
         if updated {
             model.table.update(
@@ -659,21 +579,12 @@ impl EngagementLearner {
             if let Some(m) = self.persons.get_mut(&e.person) {
                 m.episodes += 1;
             }
-            out.push(Event::EpisodeEnded {
-                person: e.person,
-                steps: e.steps,
-                total_reward: e.total_reward,
-                reason,
-            });
+            out.push(Event::EpisodeEnded { person: e.person, steps: e.steps, total_reward: e.total_reward, reason });
         }
     }
 
     fn softmax(&self, temperature: f64) -> Softmax {
-        Softmax {
-            temperature,
-            discount: self.cfg.temperature_discount,
-            min_temperature: self.cfg.min_temperature,
-        }
+        Softmax { temperature, discount: self.cfg.temperature_discount, min_temperature: self.cfg.min_temperature }
     }
 }
 
@@ -704,23 +615,12 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let mut out = vec![];
         l.handle(Input::PersonSeen("alice".into()), 0.0, &mut rng, &mut out);
-        assert_eq!(
-            out[0],
-            Event::EpisodeStarted {
-                person: "alice".into()
-            }
-        );
+        assert_eq!(out[0], Event::EpisodeStarted { person: "alice".into() });
         let a = chosen(&out).expect("an action is chosen at once");
         out.clear();
         l.handle(Input::HeadPat, 1.0, &mut rng, &mut out);
         match &out[0] {
-            Event::StepEnded {
-                state,
-                action,
-                reward,
-                q,
-                ..
-            } => {
+            Event::StepEnded { state, action, reward, q, .. } => {
                 assert_eq!((*state, *action, *reward), (MotionState::Inactive, a, 10.0));
                 assert_eq!(*q, 5.0); // 0 + 0.5 * (10 + 0.9 * 0 - 0)
             }
@@ -729,13 +629,7 @@ mod tests {
         // The next action is chosen right after the pat, from the new motion state.
         assert!(matches!(out[1], Event::ActionChosen { state, .. } if state == a.motion()));
         assert_eq!(l.model("alice").unwrap().table.get(0, a as usize), 5.0);
-        assert!(l
-            .model("bob")
-            .unwrap()
-            .table
-            .rows()
-            .flatten()
-            .all(|v| *v == 0.0));
+        assert!(l.model("bob").unwrap().table.rows().flatten().all(|v| *v == 0.0));
     }
 
     #[test]
@@ -782,31 +676,16 @@ mod tests {
         assert!(l.episode().is_none());
         assert_eq!(l.model("alice").unwrap().episodes, 1);
         // The abandoned action taught nothing.
-        assert!(l
-            .model("alice")
-            .unwrap()
-            .table
-            .rows()
-            .flatten()
-            .all(|v| *v == 0.0));
+        assert!(l.model("alice").unwrap().table.rows().flatten().all(|v| *v == 0.0));
     }
 
     #[test]
     fn unknown_faces_never_touch_known_tables() {
-        for policy in [
-            UnknownPerson::Guest,
-            UnknownPerson::Ignore,
-            UnknownPerson::Register,
-        ] {
+        for policy in [UnknownPerson::Guest, UnknownPerson::Ignore, UnknownPerson::Register] {
             let mut l = learner(policy);
             let mut rng = ChaCha8Rng::seed_from_u64(4);
             let mut out = vec![];
-            l.handle(
-                Input::PersonSeen("stranger".into()),
-                0.0,
-                &mut rng,
-                &mut out,
-            );
+            l.handle(Input::PersonSeen("stranger".into()), 0.0, &mut rng, &mut out);
             for t in 1..50 {
                 l.handle(Input::HeadPat, t as f64, &mut rng, &mut out);
                 l.handle(Input::BodyPat, t as f64, &mut rng, &mut out);
@@ -823,13 +702,7 @@ mod tests {
             };
             assert_eq!(l.episode().map(|e| e.person.as_str()), learned_into);
             if let Some(id) = learned_into {
-                assert!(l
-                    .model(id)
-                    .unwrap()
-                    .table
-                    .rows()
-                    .flatten()
-                    .any(|v| *v > 0.0));
+                assert!(l.model(id).unwrap().table.rows().flatten().any(|v| *v > 0.0));
             }
         }
     }
@@ -843,10 +716,7 @@ mod tests {
             l.handle(Input::PersonSeen(id.to_string()), 0.0, &mut rng, &mut out);
             assert!(out.is_empty() && l.episode().is_none(), "{id:?}");
         }
-        assert_eq!(
-            validate_person_id("../etc"),
-            Err(PersonIdError::BadCharacter('/'))
-        );
+        assert_eq!(validate_person_id("../etc"), Err(PersonIdError::BadCharacter('/')));
     }
 
     #[test]
@@ -873,11 +743,7 @@ mod tests {
         let mut l = learner(UnknownPerson::Ignore);
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut m = PersonModel::new(l.config());
-        m.table.set(
-            MotionState::Inactive as usize,
-            EngageAction::DetectFace as usize,
-            1.0,
-        );
+        m.table.set(MotionState::Inactive as usize, EngageAction::DetectFace as usize, 1.0);
         l.insert_model("alice", m.clone()).unwrap();
         l.set_frozen(true);
         let mut out = vec![];

@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{check_range, join, ConfigError, Validate};
 use crate::engagement::{
-    validate_person_id, EngageAction, EngagementConfig, EngagementLearner, Event, Input,
-    MotionState, N_ACTIONS, N_STATES,
+    validate_person_id, EngageAction, EngagementConfig, EngagementLearner, Event, Input, MotionState, N_ACTIONS,
+    N_STATES,
 };
 
 /// A persona file (`config/persona_*.yaml`).
@@ -61,48 +61,20 @@ mod defaults {
 
 impl Validate for Persona {
     fn validate(&self, p: &str) -> Result<(), ConfigError> {
-        validate_person_id(&self.name)
-            .map_err(|e| ConfigError::new(join(p, "name"), e.to_string()))?;
+        validate_person_id(&self.name).map_err(|e| ConfigError::new(join(p, "name"), e.to_string()))?;
         if self.likes.is_empty() {
             return Err(ConfigError::new(join(p, "likes"), "names no liked action"));
         }
-        check_range(
-            p,
-            "head_pat_probability",
-            self.head_pat_probability,
-            0.0,
-            1.0,
-            false,
-        )?;
-        check_range(
-            p,
-            "stray_pat_probability",
-            self.stray_pat_probability,
-            0.0,
-            1.0,
-            false,
-        )?;
-        check_range(
-            p,
-            "body_pat_probability",
-            self.body_pat_probability,
-            0.0,
-            1.0,
-            false,
-        )?;
+        check_range(p, "head_pat_probability", self.head_pat_probability, 0.0, 1.0, false)?;
+        check_range(p, "stray_pat_probability", self.stray_pat_probability, 0.0, 1.0, false)?;
+        check_range(p, "body_pat_probability", self.body_pat_probability, 0.0, 1.0, false)?;
         let [lo, hi] = self.episode_steps;
         if lo == 0 || lo > hi {
-            return Err(ConfigError::new(
-                join(p, "episode_steps"),
-                format!("[{lo}, {hi}] is not 1 <= min <= max"),
-            ));
+            return Err(ConfigError::new(join(p, "episode_steps"), format!("[{lo}, {hi}] is not 1 <= min <= max")));
         }
         let [a, b] = self.pat_delay;
         if !(a.is_finite() && b.is_finite() && 0.0 <= a && a <= b) {
-            return Err(ConfigError::new(
-                join(p, "pat_delay"),
-                format!("[{a}, {b}] is not 0 <= min <= max"),
-            ));
+            return Err(ConfigError::new(join(p, "pat_delay"), format!("[{a}, {b}] is not 0 <= min <= max")));
         }
         Ok(())
     }
@@ -127,10 +99,7 @@ pub struct SyntheticUser {
 
 impl SyntheticUser {
     pub fn new(persona: Persona) -> Self {
-        SyntheticUser {
-            persona,
-            steps_left: 0,
-        }
+        SyntheticUser { persona, steps_left: 0 }
     }
 
     pub fn begin_episode<R: Rng + ?Sized>(&mut self, rng: &mut R) {
@@ -143,29 +112,16 @@ impl SyntheticUser {
         self.persona.likes.get(&state) == Some(&action)
     }
 
-    pub fn react<R: Rng + ?Sized>(
-        &mut self,
-        state: MotionState,
-        action: EngageAction,
-        rng: &mut R,
-    ) -> Reaction {
+    pub fn react<R: Rng + ?Sized>(&mut self, state: MotionState, action: EngageAction, rng: &mut R) -> Reaction {
         let p = &self.persona;
-        let pat_chance = if self.likes(state, action) {
-            p.head_pat_probability
-        } else {
-            p.stray_pat_probability
-        };
+        let pat_chance = if self.likes(state, action) { p.head_pat_probability } else { p.stray_pat_probability };
         let head_pat_after = (rng.gen::<f64>() < pat_chance).then(|| {
             let [a, b] = p.pat_delay;
             a + (b - a) * rng.gen::<f64>()
         });
         let body_pat = rng.gen::<f64>() < p.body_pat_probability;
         self.steps_left = self.steps_left.saturating_sub(1);
-        Reaction {
-            head_pat_after,
-            body_pat,
-            end_after: self.steps_left == 0,
-        }
+        Reaction { head_pat_after, body_pat, end_after: self.steps_left == 0 }
     }
 }
 
@@ -208,21 +164,13 @@ pub fn simulate<R: Rng + ?Sized>(
         let mut rewarded = 0;
         out.clear();
         learner.handle(Input::PersonSeen(persona.name.clone()), now, rng, &mut out);
-        loop {
-            let Some((state, action)) = last_choice(&out) else {
-                break;
-            };
+        while let Some((state, action)) = last_choice(&out) {
             visits[state as usize] += 1;
             let started = now;
             let r = user.react(state, action, rng);
             out.clear();
             if r.body_pat {
-                learner.handle(
-                    Input::BodyPat,
-                    started + 0.5_f64.min(learner.config().action_duration),
-                    rng,
-                    &mut out,
-                );
+                learner.handle(Input::BodyPat, started + 0.5_f64.min(learner.config().action_duration), rng, &mut out);
             }
             match r.head_pat_after {
                 Some(d) => {
@@ -240,9 +188,7 @@ pub fn simulate<R: Rng + ?Sized>(
                 break;
             }
         }
-        let m = learner
-            .model(&persona.name)
-            .expect("the persona is registered");
+        let m = learner.model(&persona.name).expect("the persona is registered");
         let mut probabilities = [[0.0; N_ACTIONS]; N_STATES];
         let mut q = [[0.0; N_ACTIONS]; N_STATES];
         for s in MotionState::ALL {

@@ -116,21 +116,10 @@ mod tests {
     #[test]
     fn extreme_values_neither_overflow_nor_underflow() {
         for tau in [1e-3, 1e-2, 1.0, 100.0] {
-            for q in [
-                vec![1e6, -1e6, 0.0],
-                vec![-1e6, -1e6, -1e6],
-                vec![1e6, 1e6, 1e6],
-                vec![1e6, 1e6 - 1e-3, -1e6],
-            ] {
+            for q in [vec![1e6, -1e6, 0.0], vec![-1e6, -1e6, -1e6], vec![1e6, 1e6, 1e6], vec![1e6, 1e6 - 1e-3, -1e6]] {
                 let p = softmax(&q, tau);
-                assert!(
-                    p.iter().all(|x| x.is_finite() && *x >= 0.0),
-                    "{q:?} {tau} -> {p:?}"
-                );
-                assert!(
-                    (p.iter().sum::<f64>() - 1.0).abs() < 1e-12,
-                    "{q:?} {tau} -> {p:?}"
-                );
+                assert!(p.iter().all(|x| x.is_finite() && *x >= 0.0), "{q:?} {tau} -> {p:?}");
+                assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{q:?} {tau} -> {p:?}");
             }
         }
         let p = softmax(&[1e6, -1e6, 1e6], 1e-3);
@@ -147,11 +136,7 @@ mod tests {
 
     #[test]
     fn temperature_floor_holds() {
-        let mut s = Softmax {
-            temperature: 1.0,
-            discount: 0.1,
-            min_temperature: 0.05,
-        };
+        let mut s = Softmax { temperature: 1.0, discount: 0.1, min_temperature: 0.05 };
         s.discount();
         assert!((s.temperature - 0.1).abs() < 1e-15);
         s.discount();
@@ -179,10 +164,7 @@ mod tests {
     #[test]
     fn epsilon_greedy_explores_at_its_rate() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut eg = EpsilonGreedy {
-            epsilon: 0.3,
-            decay: 0.5,
-        };
+        let mut eg = EpsilonGreedy { epsilon: 0.3, decay: 0.5 };
         let q = [0.0, 1.0];
         let n = 100_000;
         let non_greedy = (0..n).filter(|_| eg.choose(&q, &mut rng) == 0).count();

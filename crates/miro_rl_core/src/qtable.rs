@@ -11,15 +11,8 @@ pub struct QTable {
 impl QTable {
     /// A table of zeros. Panics on an empty shape: a learner always has states and actions.
     pub fn new(n_states: usize, n_actions: usize) -> Self {
-        assert!(
-            n_states > 0 && n_actions > 0,
-            "a Q-table needs states and actions"
-        );
-        QTable {
-            n_states,
-            n_actions,
-            values: vec![0.0; n_states * n_actions],
-        }
+        assert!(n_states > 0 && n_actions > 0, "a Q-table needs states and actions");
+        QTable { n_states, n_actions, values: vec![0.0; n_states * n_actions] }
     }
 
     /// A table from rows; `None` when the rows are ragged or empty.
@@ -28,11 +21,7 @@ impl QTable {
         if n_actions == 0 || rows.iter().any(|r| r.len() != n_actions) {
             return None;
         }
-        Some(QTable {
-            n_states: rows.len(),
-            n_actions,
-            values: rows.concat(),
-        })
+        Some(QTable { n_states: rows.len(), n_actions, values: rows.concat() })
     }
 
     pub fn n_states(&self) -> usize {
@@ -69,10 +58,7 @@ impl QTable {
 
     /// max_a Q(state, a).
     pub fn max(&self, state: usize) -> f64 {
-        self.row(state)
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max)
+        self.row(state).iter().copied().fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Eq. 1: `Q(s,a) <- Q(s,a) + alpha * (r + gamma * max_a' Q(s',a') - Q(s,a))`.

@@ -85,26 +85,16 @@ impl fmt::Display for TableError {
         match self {
             TableError::Parse(e) => write!(f, "not a valid table file: {e}"),
             TableError::Schema { found } => write!(f, "schema is {found:?}, expected {SCHEMA:?}"),
-            TableError::Version { found } => write!(
-                f,
-                "schema version {found} is not supported (this build reads {VERSION})"
-            ),
-            TableError::Mismatch {
-                what,
-                expected,
-                found,
-            } => {
-                write!(
-                    f,
-                    "{what} do not match this learner: expected {expected}, found {found}"
-                )
+            TableError::Version { found } => {
+                write!(f, "schema version {found} is not supported (this build reads {VERSION})")
+            }
+            TableError::Mismatch { what, expected, found } => {
+                write!(f, "{what} do not match this learner: expected {expected}, found {found}")
             }
             TableError::Shape(e) => write!(f, "table shape is wrong: {e}"),
-            TableError::NotFinite {
-                state,
-                action,
-                value,
-            } => write!(f, "Q({state}, {action}) is {value}, not a finite number"),
+            TableError::NotFinite { state, action, value } => {
+                write!(f, "Q({state}, {action}) is {value}, not a finite number")
+            }
         }
     }
 }
@@ -143,8 +133,7 @@ impl TableFile {
 
     /// Parses and checks the schema, version, shape and values; labels are checked by [`Self::table`].
     pub fn from_yaml(text: &str) -> Result<Self, TableError> {
-        let f: TableFile =
-            serde_yaml::from_str(text).map_err(|e| TableError::Parse(e.to_string()))?;
+        let f: TableFile = serde_yaml::from_str(text).map_err(|e| TableError::Parse(e.to_string()))?;
         if f.schema != SCHEMA {
             return Err(TableError::Schema { found: f.schema });
         }
@@ -152,11 +141,7 @@ impl TableFile {
             return Err(TableError::Version { found: f.version });
         }
         if f.q.len() != f.states.len() {
-            return Err(TableError::Shape(format!(
-                "{} rows for {} states",
-                f.q.len(),
-                f.states.len()
-            )));
+            return Err(TableError::Shape(format!("{} rows for {} states", f.q.len(), f.states.len())));
         }
         for (s, row) in f.states.iter().zip(&f.q) {
             if row.len() != f.actions.len() {
@@ -168,11 +153,7 @@ impl TableFile {
             }
             for (a, v) in f.actions.iter().zip(row) {
                 if !v.is_finite() {
-                    return Err(TableError::NotFinite {
-                        state: s.clone(),
-                        action: a.clone(),
-                        value: *v,
-                    });
+                    return Err(TableError::NotFinite { state: s.clone(), action: a.clone(), value: *v });
                 }
             }
         }
@@ -182,27 +163,18 @@ impl TableFile {
         for (name, t) in [("temperature", f.temperature), ("epsilon", f.epsilon)] {
             if let Some(t) = t {
                 if !(t.is_finite() && t >= 0.0) {
-                    return Err(TableError::Shape(format!(
-                        "{name} {t} is not a finite, non-negative number"
-                    )));
+                    return Err(TableError::Shape(format!("{name} {t} is not a finite, non-negative number")));
                 }
             }
         }
         if f.temperature == Some(0.0) {
-            return Err(TableError::Shape(
-                "temperature 0 is not a softmax temperature".into(),
-            ));
+            return Err(TableError::Shape("temperature 0 is not a softmax temperature".into()));
         }
         Ok(f)
     }
 
     /// The Q-table, once kind and labels are checked against what the learner expects.
-    pub fn table(
-        &self,
-        kind: TableKind,
-        states: &[String],
-        actions: &[String],
-    ) -> Result<QTable, TableError> {
+    pub fn table(&self, kind: TableKind, states: &[String], actions: &[String]) -> Result<QTable, TableError> {
         if self.kind != kind {
             return Err(TableError::Mismatch {
                 what: "kind",
@@ -251,35 +223,18 @@ mod tests {
         let f = sample();
         let back = TableFile::from_yaml(&f.to_yaml()).unwrap();
         assert_eq!(back, f);
-        let t = back
-            .table(
-                TableKind::Energy,
-                &energy::state_labels(),
-                &energy::action_labels(),
-            )
-            .unwrap();
+        let t = back.table(TableKind::Energy, &energy::state_labels(), &energy::action_labels()).unwrap();
         assert_eq!(t.get(3, 1).to_bits(), (0.1f64 + 0.2).to_bits());
     }
 
     #[test]
     fn mismatches_are_named() {
         let f = sample();
-        let e = f
-            .table(
-                TableKind::Engagement,
-                &energy::state_labels(),
-                &energy::action_labels(),
-            )
-            .unwrap_err();
-        assert!(
-            matches!(e, TableError::Mismatch { what: "kind", .. }),
-            "{e}"
-        );
+        let e = f.table(TableKind::Engagement, &energy::state_labels(), &energy::action_labels()).unwrap_err();
+        assert!(matches!(e, TableError::Mismatch { what: "kind", .. }), "{e}");
         let mut actions = energy::action_labels();
         actions.reverse();
-        let e = f
-            .table(TableKind::Energy, &energy::state_labels(), &actions)
-            .unwrap_err();
+        let e = f.table(TableKind::Energy, &energy::state_labels(), &actions).unwrap_err();
         assert!(e.to_string().starts_with("actions do not match"), "{e}");
     }
 
@@ -289,19 +244,10 @@ mod tests {
         for cut in [0, 10, text.len() / 2, text.len() - 8] {
             assert!(TableFile::from_yaml(&text[..cut]).is_err(), "cut at {cut}");
         }
-        assert!(matches!(
-            TableFile::from_yaml("\u{0}\u{1}garbage: [").unwrap_err(),
-            TableError::Parse(_)
-        ));
+        assert!(matches!(TableFile::from_yaml("\u{0}\u{1}garbage: [").unwrap_err(), TableError::Parse(_)));
         let bad = text.replace("version: 1", "version: 9");
-        assert_eq!(
-            TableFile::from_yaml(&bad).unwrap_err(),
-            TableError::Version { found: 9 }
-        );
+        assert_eq!(TableFile::from_yaml(&bad).unwrap_err(), TableError::Version { found: 9 });
         let nan = text.replacen("- 0.0\n", "- .nan\n", 1);
-        assert!(matches!(
-            TableFile::from_yaml(&nan).unwrap_err(),
-            TableError::NotFinite { .. }
-        ));
+        assert!(matches!(TableFile::from_yaml(&nan).unwrap_err(), TableError::NotFinite { .. }));
     }
 }

@@ -11,10 +11,8 @@ use rand_chacha::ChaCha8Rng;
 
 const ENERGY: &str = include_str!("../../../config/energy.yaml");
 const ENGAGEMENT: &str = include_str!("../../../config/engagement.yaml");
-const PERSONAS: [&str; 2] = [
-    include_str!("../../../config/persona_alice.yaml"),
-    include_str!("../../../config/persona_bob.yaml"),
-];
+const PERSONAS: [&str; 2] =
+    [include_str!("../../../config/persona_alice.yaml"), include_str!("../../../config/persona_bob.yaml")];
 
 /// The documented number of episodes within which a persona's preferences are learned.
 const ENGAGEMENT_EPISODES: u32 = 20;
@@ -39,10 +37,7 @@ fn threshold_inverts_between_levels_2_and_1_for_95_percent_of_1000_seeds() {
         counts[energy::threshold_level(&t).map_or(7, usize::from)] += 1;
     }
     let fraction = hits as f64 / seeds as f64;
-    println!(
-        "inversion between levels 2 and 1: {hits}/{seeds} seeds = {:.1} %",
-        fraction * 100.0
-    );
+    println!("inversion between levels 2 and 1: {hits}/{seeds} seeds = {:.1} %", fraction * 100.0);
     println!("threshold level counts (7 = none): {counts:?}");
     assert!(fraction >= 0.95, "only {:.1} % of seeds", fraction * 100.0);
 }
@@ -51,16 +46,10 @@ fn threshold_inverts_between_levels_2_and_1_for_95_percent_of_1000_seeds() {
 fn value_iteration(next: &[Vec<Vec<(f64, Option<usize>, f64)>>], gamma: f64) -> Vec<Vec<f64>> {
     let mut q: Vec<Vec<f64>> = next.iter().map(|row| vec![0.0; row.len()]).collect();
     for _ in 0..10_000 {
-        let v: Vec<f64> = q
-            .iter()
-            .map(|r| r.iter().copied().fold(f64::NEG_INFINITY, f64::max))
-            .collect();
+        let v: Vec<f64> = q.iter().map(|r| r.iter().copied().fold(f64::NEG_INFINITY, f64::max)).collect();
         for (s, row) in next.iter().enumerate() {
             for (a, outcomes) in row.iter().enumerate() {
-                q[s][a] = outcomes
-                    .iter()
-                    .map(|(p, n, r)| p * (r + n.map_or(0.0, |n| gamma * v[n])))
-                    .sum();
+                q[s][a] = outcomes.iter().map(|(p, n, r)| p * (r + n.map_or(0.0, |n| gamma * v[n]))).sum();
             }
         }
     }
@@ -103,11 +92,7 @@ fn q_learning_reaches_q_star_on_a_deterministic_chain() {
     let mut mdp = vec![];
     for s in 0..4usize {
         let left = vec![(1.0, Some(s.saturating_sub(1)), -1.0)];
-        let right = if s == 3 {
-            vec![(1.0, None, 10.0)]
-        } else {
-            vec![(1.0, Some(s + 1), -1.0)]
-        };
+        let right = if s == 3 { vec![(1.0, None, 10.0)] } else { vec![(1.0, Some(s + 1), -1.0)] };
         mdp.push(vec![left, right]);
     }
     let gamma = 0.9;
@@ -115,11 +100,7 @@ fn q_learning_reaches_q_star_on_a_deterministic_chain() {
     let q = q_learn(&mdp, gamma, 200_000, |_| 0.5, 1);
     for (s, row) in star.iter().enumerate() {
         for (a, v) in row.iter().enumerate() {
-            assert!(
-                (q.get(s, a) - v).abs() < 1e-9,
-                "Q({s},{a}) = {} vs Q* {v}",
-                q.get(s, a)
-            );
+            assert!((q.get(s, a) - v).abs() < 1e-9, "Q({s},{a}) = {} vs Q* {v}", q.get(s, a));
         }
     }
     assert_eq!(q.greedy(0), 1);
@@ -131,10 +112,7 @@ fn q_learning_reaches_q_star_on_the_recycling_robot() {
     let (alpha_p, beta, r_search, r_wait) = (0.7, 0.4, 4.0, 1.0);
     let mdp = vec![
         vec![
-            vec![
-                (alpha_p, Some(0), r_search),
-                (1.0 - alpha_p, Some(1), r_search),
-            ],
+            vec![(alpha_p, Some(0), r_search), (1.0 - alpha_p, Some(1), r_search)],
             vec![(1.0, Some(0), r_wait)],
             vec![(1.0, Some(0), 0.0)],
         ],
@@ -153,90 +131,47 @@ fn q_learning_reaches_q_star_on_the_recycling_robot() {
             let err = (q.get(s, a) - v).abs() / v.abs();
             assert!(err < 0.01, "Q({s},{a}) = {} vs Q* {v}", q.get(s, a));
         }
-        assert_eq!(
-            q.greedy(s),
-            star[s]
-                .iter()
-                .enumerate()
-                .fold(0, |b, (i, x)| if *x > star[s][b] { i } else { b })
-        );
+        assert_eq!(q.greedy(s), star[s].iter().enumerate().fold(0, |b, (i, x)| if *x > star[s][b] { i } else { b }));
     }
 }
 
 fn personas() -> Vec<Persona> {
-    PERSONAS
-        .iter()
-        .map(|t| from_yaml::<Persona>(t, "").unwrap())
-        .collect()
+    PERSONAS.iter().map(|t| from_yaml::<Persona>(t, "").unwrap()).collect()
 }
 
 #[test]
 fn engagement_learns_each_personas_preferences() {
-    let cfg = from_yaml::<EngagementFile>(ENGAGEMENT, "")
-        .unwrap()
-        .engagement;
+    let cfg = from_yaml::<EngagementFile>(ENGAGEMENT, "").unwrap().engagement;
     let seeds = 100u64;
     for persona in personas() {
         let mut ok = 0;
         for seed in 0..seeds {
-            let (_, records) = simulate(
-                &cfg,
-                &persona,
-                ENGAGEMENT_EPISODES,
-                &mut ChaCha8Rng::seed_from_u64(seed),
-            );
+            let (_, records) = simulate(&cfg, &persona, ENGAGEMENT_EPISODES, &mut ChaCha8Rng::seed_from_u64(seed));
             let last = records.last().unwrap();
             // Every state the robot acted in during the final episode, whose favourite is known.
             let all = MotionState::ALL
                 .iter()
                 .filter(|s| last.visits[**s as usize] > 0)
-                .all(|s| {
-                    persona
-                        .likes
-                        .get(s)
-                        .is_none_or(|a| last.probabilities[*s as usize][*a as usize] > 0.6)
-                });
+                .all(|s| persona.likes.get(s).is_none_or(|a| last.probabilities[*s as usize][*a as usize] > 0.6));
             ok += all as u32;
         }
         println!("{}: preferred action above 0.6 in every visited state after {ENGAGEMENT_EPISODES} episodes for {ok}/{seeds} seeds", persona.name);
-        assert!(
-            ok as f64 >= 0.95 * seeds as f64,
-            "{}: {ok}/{seeds}",
-            persona.name
-        );
+        assert!(ok as f64 >= 0.95 * seeds as f64, "{}: {ok}/{seeds}", persona.name);
     }
 }
 
 #[test]
 fn the_two_personas_end_with_different_greedy_actions() {
-    let cfg = from_yaml::<EngagementFile>(ENGAGEMENT, "")
-        .unwrap()
-        .engagement;
+    let cfg = from_yaml::<EngagementFile>(ENGAGEMENT, "").unwrap().engagement;
     let greedy: Vec<Vec<EngageAction>> = personas()
         .iter()
         .map(|p| {
-            let (learner, _) = simulate(
-                &cfg,
-                p,
-                ENGAGEMENT_EPISODES,
-                &mut ChaCha8Rng::seed_from_u64(9),
-            );
+            let (learner, _) = simulate(&cfg, p, ENGAGEMENT_EPISODES, &mut ChaCha8Rng::seed_from_u64(9));
             let m = learner.model(&p.name).unwrap();
-            MotionState::ALL
-                .iter()
-                .map(|s| EngageAction::from_index(m.table.greedy(*s as usize)).unwrap())
-                .collect()
+            MotionState::ALL.iter().map(|s| EngageAction::from_index(m.table.greedy(*s as usize)).unwrap()).collect()
         })
         .collect();
-    assert_eq!(
-        greedy[0][0],
-        EngageAction::TrackBall,
-        "alice starts with a ball"
-    );
-    assert_eq!(
-        greedy[1][0],
-        EngageAction::DetectFace,
-        "bob starts with his face"
-    );
+    assert_eq!(greedy[0][0], EngageAction::TrackBall, "alice starts with a ball");
+    assert_eq!(greedy[1][0], EngageAction::DetectFace, "bob starts with his face");
     assert_ne!(greedy[0], greedy[1]);
 }

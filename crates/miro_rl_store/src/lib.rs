@@ -17,19 +17,9 @@ use serde::de::DeserializeOwned;
 
 #[derive(Debug)]
 pub enum StoreError {
-    Io {
-        path: PathBuf,
-        op: &'static str,
-        source: io::Error,
-    },
-    Config {
-        path: PathBuf,
-        source: ConfigError,
-    },
-    Table {
-        path: PathBuf,
-        source: TableError,
-    },
+    Io { path: PathBuf, op: &'static str, source: io::Error },
+    Config { path: PathBuf, source: ConfigError },
+    Table { path: PathBuf, source: TableError },
 }
 
 impl fmt::Display for StoreError {
@@ -39,11 +29,9 @@ impl fmt::Display for StoreError {
                 write!(f, "cannot {op} {}: {source}", path.display())
             }
             StoreError::Config { path, source } => write!(f, "{}: {source}", path.display()),
-            StoreError::Table { path, source } => write!(
-                f,
-                "{}: refused: {source} (the file was left untouched)",
-                path.display()
-            ),
+            StoreError::Table { path, source } => {
+                write!(f, "{}: refused: {source} (the file was left untouched)", path.display())
+            }
         }
     }
 }
@@ -59,20 +47,13 @@ impl std::error::Error for StoreError {
 }
 
 fn io_err<'a>(path: &'a Path, op: &'static str) -> impl FnOnce(io::Error) -> StoreError + 'a {
-    move |source| StoreError::Io {
-        path: path.to_path_buf(),
-        op,
-        source,
-    }
+    move |source| StoreError::Io { path: path.to_path_buf(), op, source }
 }
 
 /// Reads and validates a config file; errors name the file and the key.
 pub fn load_config<T: DeserializeOwned + Validate>(path: &Path) -> Result<T, StoreError> {
     let text = fs::read_to_string(path).map_err(io_err(path, "read"))?;
-    from_yaml(&text, "").map_err(|source| StoreError::Config {
-        path: path.to_path_buf(),
-        source,
-    })
+    from_yaml(&text, "").map_err(|source| StoreError::Config { path: path.to_path_buf(), source })
 }
 
 /// Reads a table file and checks it against the learner's kind and labels.
@@ -83,20 +64,12 @@ pub fn load_table(
     actions: &[String],
 ) -> Result<(TableFile, QTable), StoreError> {
     let text = fs::read_to_string(path).map_err(|e| match e.kind() {
-        io::ErrorKind::InvalidData => StoreError::Table {
-            path: path.to_path_buf(),
-            source: TableError::Parse("not UTF-8 text".into()),
-        },
-        _ => StoreError::Io {
-            path: path.to_path_buf(),
-            op: "read",
-            source: e,
-        },
+        io::ErrorKind::InvalidData => {
+            StoreError::Table { path: path.to_path_buf(), source: TableError::Parse("not UTF-8 text".into()) }
+        }
+        _ => StoreError::Io { path: path.to_path_buf(), op: "read", source: e },
     })?;
-    let table_err = |source| StoreError::Table {
-        path: path.to_path_buf(),
-        source,
-    };
+    let table_err = |source| StoreError::Table { path: path.to_path_buf(), source };
     let file = TableFile::from_yaml(&text).map_err(table_err)?;
     let table = file.table(kind, states, actions).map_err(table_err)?;
     Ok((file, table))
@@ -152,11 +125,7 @@ pub fn write_atomic_with(
         op: "save to",
         source: io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
     })?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
     let result = (|| {
         let mut f = File::create(&tmp)?;
         hook(Stage::Created)?;
@@ -174,11 +143,7 @@ pub fn write_atomic_with(
     })();
     result.map_err(|source| {
         let _ = fs::remove_file(&tmp);
-        StoreError::Io {
-            path: path.to_path_buf(),
-            op: "save",
-            source,
-        }
+        StoreError::Io { path: path.to_path_buf(), op: "save", source }
     })
 }
 
@@ -192,23 +157,13 @@ pub fn person_tables(dir: &Path) -> Result<Vec<String>, StoreError> {
     let entries = match fs::read_dir(dir) {
         Ok(e) => e,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(vec![]),
-        Err(e) => {
-            return Err(StoreError::Io {
-                path: dir.to_path_buf(),
-                op: "list",
-                source: e,
-            })
-        }
+        Err(e) => return Err(StoreError::Io { path: dir.to_path_buf(), op: "list", source: e }),
     };
     let mut ids: Vec<String> = entries
         .filter_map(|e| e.ok())
         .filter_map(|e| {
             let name = e.file_name().into_string().ok()?;
-            Some(
-                name.strip_prefix("engagement_")?
-                    .strip_suffix(".yaml")?
-                    .to_string(),
-            )
+            Some(name.strip_prefix("engagement_")?.strip_suffix(".yaml")?.to_string())
         })
         .collect();
     ids.sort();
@@ -223,22 +178,11 @@ mod tests {
     fn energy_file(v: f64) -> TableFile {
         let mut q = QTable::new(14, 2);
         q.set(0, 0, v);
-        TableFile::new(
-            TableKind::Energy,
-            energy::state_labels(),
-            energy::action_labels(),
-            vec![],
-            &q,
-        )
+        TableFile::new(TableKind::Energy, energy::state_labels(), energy::action_labels(), vec![], &q)
     }
 
     fn load(path: &Path) -> Result<(TableFile, QTable), StoreError> {
-        load_table(
-            path,
-            TableKind::Energy,
-            &energy::state_labels(),
-            &energy::action_labels(),
-        )
+        load_table(path, TableKind::Energy, &energy::state_labels(), &energy::action_labels())
     }
 
     #[test]
@@ -247,24 +191,14 @@ mod tests {
         let p = dir.path().join("sub/energy.yaml");
         save_table(&p, &energy_file(1.5)).unwrap();
         assert_eq!(load(&p).unwrap().1.get(0, 0), 1.5);
-        assert_eq!(
-            fs::read_dir(p.parent().unwrap()).unwrap().count(),
-            1,
-            "no temporary file left"
-        );
+        assert_eq!(fs::read_dir(p.parent().unwrap()).unwrap().count(), 1, "no temporary file left");
     }
 
     #[test]
     fn an_interrupted_save_leaves_the_old_table_or_the_new_one() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("energy.yaml");
-        for crash_at in [
-            Stage::Created,
-            Stage::PartlyWritten,
-            Stage::Written,
-            Stage::Synced,
-            Stage::Renamed,
-        ] {
+        for crash_at in [Stage::Created, Stage::PartlyWritten, Stage::Written, Stage::Synced, Stage::Renamed] {
             save_table(&p, &energy_file(1.0)).unwrap();
             let old = fs::read(&p).unwrap();
             let new_file = energy_file(2.0);
@@ -300,28 +234,20 @@ mod tests {
             vec![],
         ];
         cases.push(good.replace("go_to_dock", "sleep").into_bytes());
-        cases.push(
-            good.replace("kind: energy", "kind: engagement")
-                .into_bytes(),
-        );
+        cases.push(good.replace("kind: energy", "kind: engagement").into_bytes());
         for bytes in cases {
             fs::write(&p, &bytes).unwrap();
             let e = load(&p).unwrap_err();
             assert!(matches!(e, StoreError::Table { .. }), "{e}");
             assert!(e.to_string().contains("energy.yaml"), "{e}");
-            assert_eq!(
-                fs::read(&p).unwrap(),
-                bytes,
-                "the refused file was modified"
-            );
+            assert_eq!(fs::read(&p).unwrap(), bytes, "the refused file was modified");
         }
     }
 
     #[test]
     fn missing_is_none_not_an_error() {
         let dir = tempfile::tempdir().unwrap();
-        let r =
-            load_table_if_present(&dir.path().join("x.yaml"), TableKind::Energy, &[], &[]).unwrap();
+        let r = load_table_if_present(&dir.path().join("x.yaml"), TableKind::Energy, &[], &[]).unwrap();
         assert!(r.is_none());
     }
 
@@ -330,22 +256,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("energy.yaml");
         let cases = [
-            (
-                "energy:\n  learning:\n    learning_rate: -0.1\n",
-                "energy.learning.learning_rate",
-            ),
-            (
-                "energy:\n  learning:\n    discount: 1.5\n",
-                "energy.learning.discount",
-            ),
-            (
-                "energy:\n  learning:\n    episodes: many\n",
-                "energy.learning.episodes",
-            ),
-            (
-                "energy:\n  learning:\n    learnin_rate: 0.1\n",
-                "learnin_rate",
-            ),
+            ("energy:\n  learning:\n    learning_rate: -0.1\n", "energy.learning.learning_rate"),
+            ("energy:\n  learning:\n    discount: 1.5\n", "energy.learning.discount"),
+            ("energy:\n  learning:\n    episodes: many\n", "energy.learning.episodes"),
+            ("energy:\n  learning:\n    learnin_rate: 0.1\n", "learnin_rate"),
             (
                 "energy:\n  voltage_map:\n    level_min_voltage: [4.2, 4.4, 4.3, 4.8, 5.0, 5.2]\n",
                 "level_min_voltage[2]",
@@ -354,22 +268,14 @@ mod tests {
         for (text, key) in cases {
             fs::write(&p, text).unwrap();
             let e = load_config::<EnergyFile>(&p).unwrap_err().to_string();
-            assert!(
-                e.contains("energy.yaml") && e.contains(key),
-                "{text:?} gave {e}"
-            );
+            assert!(e.contains("energy.yaml") && e.contains(key), "{text:?} gave {e}");
         }
     }
 
     #[test]
     fn person_tables_are_listed() {
         let dir = tempfile::tempdir().unwrap();
-        for n in [
-            "engagement_bob.yaml",
-            "engagement_alice.yaml",
-            "energy.yaml",
-            ".engagement_x.yaml.tmp1",
-        ] {
+        for n in ["engagement_bob.yaml", "engagement_alice.yaml", "energy.yaml", ".engagement_x.yaml.tmp1"] {
             fs::write(dir.path().join(n), "").unwrap();
         }
         assert_eq!(person_tables(dir.path()).unwrap(), vec!["alice", "bob"]);

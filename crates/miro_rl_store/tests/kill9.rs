@@ -18,13 +18,7 @@ fn file(generation: u64) -> TableFile {
         q.set(s, 0, generation as f64);
         q.set(s, 1, -(generation as f64));
     }
-    let mut f = TableFile::new(
-        TableKind::Energy,
-        energy::state_labels(),
-        energy::action_labels(),
-        vec![],
-        &q,
-    );
+    let mut f = TableFile::new(TableKind::Energy, energy::state_labels(), energy::action_labels(), vec![], &q);
     f.episodes = generation;
     f
 }
@@ -49,31 +43,18 @@ fn a_table_survives_kill_9_mid_save() {
     let mut last_seen = 0;
     for round in 0..20u64 {
         let mut child = Command::new(std::env::current_exe().unwrap())
-            .args([
-                "--ignored",
-                "--exact",
-                "child_saves_forever",
-                "--test-threads=1",
-            ])
+            .args(["--ignored", "--exact", "child_saves_forever", "--test-threads=1"])
             .env(ENV, &target)
             .spawn()
             .unwrap();
         std::thread::sleep(Duration::from_millis(30 + 7 * round));
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
-        let (f, q) = load_table(
-            &target,
-            TableKind::Energy,
-            &energy::state_labels(),
-            &energy::action_labels(),
-        )
-        .unwrap_or_else(|e| panic!("round {round}: {e}"));
+        let (f, q) = load_table(&target, TableKind::Energy, &energy::state_labels(), &energy::action_labels())
+            .unwrap_or_else(|e| panic!("round {round}: {e}"));
         // Whole: every row belongs to the same generation.
         let g = f.episodes as f64;
-        assert!(
-            q.rows().all(|r| r == [g, -g]),
-            "round {round}: a mixed table"
-        );
+        assert!(q.rows().all(|r| r == [g, -g]), "round {round}: a mixed table");
         last_seen = f.episodes;
     }
     assert!(last_seen > 0, "the child never saved");
