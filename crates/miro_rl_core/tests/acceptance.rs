@@ -42,8 +42,11 @@ fn threshold_inverts_between_levels_2_and_1_for_95_percent_of_1000_seeds() {
     assert!(fraction >= 0.95, "only {:.1} % of seeds", fraction * 100.0);
 }
 
+/// A tabular MDP: `mdp[s][a]` lists the outcomes `(probability, next state or None if terminal, reward)`.
+type Mdp = [Vec<Vec<(f64, Option<usize>, f64)>>];
+
 /// Value iteration on a tabular MDP given as `next[s][a] = [(probability, next state or None, reward)]`.
-fn value_iteration(next: &[Vec<Vec<(f64, Option<usize>, f64)>>], gamma: f64) -> Vec<Vec<f64>> {
+fn value_iteration(next: &Mdp, gamma: f64) -> Vec<Vec<f64>> {
     let mut q: Vec<Vec<f64>> = next.iter().map(|row| vec![0.0; row.len()]).collect();
     for _ in 0..10_000 {
         let v: Vec<f64> = q.iter().map(|r| r.iter().copied().fold(f64::NEG_INFINITY, f64::max)).collect();
@@ -56,13 +59,7 @@ fn value_iteration(next: &[Vec<Vec<(f64, Option<usize>, f64)>>], gamma: f64) -> 
     q
 }
 
-fn q_learn(
-    next: &[Vec<Vec<(f64, Option<usize>, f64)>>],
-    gamma: f64,
-    steps: usize,
-    alpha: impl Fn(u64) -> f64,
-    seed: u64,
-) -> QTable {
+fn q_learn(next: &Mdp, gamma: f64, steps: usize, alpha: impl Fn(u64) -> f64, seed: u64) -> QTable {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut q = QTable::new(next.len(), next[0].len());
     let mut visits = vec![0u64; next.len() * next[0].len()];
