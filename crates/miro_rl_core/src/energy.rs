@@ -519,3 +519,165 @@ mod tests {
         assert_eq!(c.validate("energy").unwrap_err().key, "energy.learning.discount");
     }
 }
+
+/// The energy level on the robot: reads decisions off a table and, when learning online, keeps
+/// Q-learning from what happens. A step is a change of the observed state (mode or level).
+#[derive(Debug, Clone)]
+pub struct OnlineEnergy {
+    pub table: QTable,
+    cfg: EnergyConfig,
+    /// Exploration rate while learning online (0: greedy).
+    pub epsilon: f64,
+    pub learning: bool,
+    pub updates: u64,
+    pub episodes: u64,
+    last: Option<(usize, EnergyAction)>,
+    steps_since_dock: u32,
+}
+
+impl OnlineEnergy {
+    pub fn new(table: QTable, cfg: EnergyConfig, epsilon: f64, learning: bool, episodes: u64) -> Self {
+        OnlineEnergy { table, cfg, epsilon, learning, updates: 0, episodes, last: None, steps_since_dock: 0 }
+    }
+
+    pub fn config(&self) -> &EnergyConfig {
+        &self.cfg
+    }
+
+    /// The robot is now in (mode, level): learn from the step that led here (when learning),
+    /// then decide. Call only when the observed state changed (or for the first reading).
+    pub fn observe<R: Rng + ?Sized>(&mut self, mode: Mode, level: u8, voltage: f64, rng: &mut R) -> Decision {
+        let s = state_index(mode, level);
+        let e = &self.cfg.environment;
+        let depleted = mode == Mode::Playing && level == 0;
+        if mode == Mode::Charging {
+            self.steps_since_dock = 0;
+        }
+        if let Some((prev, action)) = self.last.take() {
+            if self.learning {
+                let reward = if depleted {
+                    -e.depletion_penalty_per_step * self.steps_since_dock.max(1) as f64
+                } else {
+                    match action {
+                        EnergyAction::Play => e.play_reward,
+                        EnergyAction::GoToDock => e.dock_reward,
+                    }
+                };
+                let l = &self.cfg.learning;
+                self.table.update(prev, action as usize, reward, (!depleted).then_some(s), l.learning_rate, l.discount);
+                self.updates += 1;
+            }
+        }
+        if mode == Mode::Playing {
+            self.steps_since_dock += 1;
+        }
+        if depleted {
+            self.episodes += 1;
+            self.steps_since_dock = 0;
+        }
+        let mut d = decide(&self.table, &self.cfg.voltage_map, voltage, mode);
+        d.level = level;
+        if self.learning {
+            let policy = EpsilonGreedy { epsilon: self.epsilon, decay: 1.0 };
+            d.action = EnergyAction::from_index(policy.choose(self.table.row(s), rng));
+        }
+        if !depleted {
+            self.last = Some((s, d.action));
+        }
+        d
+    }
+
+    /// Forget the step under way (after a reset or a reload).
+    pub fn forget_step(&mut self) {
+        self.last = None;
+    }
+}
+
+/// Follows a noisy voltage: a low-pass filter, then the level with hysteresis, so the level
+/// (and the decision) does not flicker at a boundary.
+#[derive(Debug, Clone)]
+pub struct LevelTracker {
+    /// Weight of a new reading in the filter, (0, 1].
+    pub smoothing: f64,
+    /// Volts the filtered voltage must pass a boundary by before the level changes.
+    pub hysteresis: f64,
+    filtered: Option<f64>,
+    level: Option<u8>,
+}
+
+impl LevelTracker {
+    pub fn new(smoothing: f64, hysteresis: f64) -> Self {
+        LevelTracker { smoothing, hysteresis, filtered: None, level: None }
+    }
+
+    pub fn voltage(&self) -> Option<f64> {
+        self.filtered
+    }
+
+    pub fn level(&self) -> Option<u8> {
+        self.level
+    }
+
+    /// Feeds a (sane, finite) reading; returns the level, and whether it changed.
+    pub fn update(&mut self, voltage: f64, map: &VoltageMap) -> (u8, bool) {
+        let f = match self.filtered {
+            Some(f) => f + self.smoothing * (voltage - f),
+            None => voltage,
+        };
+        self.filtered = Some(f);
+        let raw = map.level(f);
+        let new = match self.level {
+            None => raw,
+            Some(cur) if raw > cur => {
+                // Rising: the filtered voltage must clear the boundary above `cur` by the margin.
+                if map.level(f - self.hysteresis) > cur { map.level(f - self.hysteresis) } else { cur }
+            }
+            Some(cur) if raw < cur => {
+                if map.level(f + self.hysteresis) < cur { map.level(f + self.hysteresis) } else { cur }
+            }
+            Some(cur) => cur,
+        };
+        let changed = self.level != Some(new);
+        self.level = Some(new);
+        (new, changed)
+    }
+}
+
+#[cfg(test)]
+mod online_tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn level_tracker_has_hysteresis() {
+        let m = VoltageMap::default();
+        let mut t = LevelTracker::new(1.0, 0.02);
+        assert_eq!(t.update(4.45, &m), (2, true));
+        assert_eq!(t.update(4.39, &m), (2, false)); // within the margin of the 4.4 V boundary
+        assert_eq!(t.update(4.41, &m), (2, false));
+        assert_eq!(t.update(4.37, &m), (1, true));
+        assert_eq!(t.update(4.41, &m), (1, false));
+        assert_eq!(t.update(4.43, &m), (2, true));
+    }
+
+    #[test]
+    fn online_learning_updates_from_observed_steps() {
+        let cfg = EnergyConfig::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut o = OnlineEnergy::new(QTable::new(2 * LEVELS, 2), cfg, 0.0, true, 0);
+        let d = o.observe(Mode::Playing, 2, 4.5, &mut rng);
+        assert_eq!(d.action, EnergyAction::Play);
+        o.observe(Mode::Playing, 1, 4.3, &mut rng);
+        // Q(playing/2, play) += 0.1 * (100 + 0.9 * 0 - 0)
+        assert_eq!(o.table.get(state_index(Mode::Playing, 2), 0), 10.0);
+        o.observe(Mode::Playing, 0, 4.1, &mut rng);
+        // Depleted after 2 playing steps: penalty -200, terminal.
+        assert_eq!(o.table.get(state_index(Mode::Playing, 1), 0), -20.0);
+        assert_eq!((o.updates, o.episodes), (2, 1));
+        let mut frozen = OnlineEnergy::new(QTable::new(2 * LEVELS, 2), EnergyConfig::default(), 0.5, false, 0);
+        frozen.observe(Mode::Playing, 2, 4.5, &mut rng);
+        frozen.observe(Mode::Playing, 1, 4.3, &mut rng);
+        assert_eq!(frozen.updates, 0);
+    }
+}

@@ -11,6 +11,7 @@ rosrust::rosmsg_include!(
     miro_rl_msgs / Person,
     miro_rl_msgs / TouchEvent,
     miro_rl_msgs / MotionState,
+    std_msgs / Float32,
     std_msgs / UInt16,
     std_msgs / UInt32,
     std_msgs / Float32MultiArray,
