@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Builds the suite in release mode and lays out a catkin-style install prefix (target/ros) that
+# roslaunch, rosrun and rostest use: lib/<pkg>/<node binaries>, share/<pkg>/ (package.xml,
+# launch, config, tests), a .catkin marker, and the generated Python message classes.
+# roslaunch then starts exactly these release binaries, from any working folder.
+set -euo pipefail
+source "$(dirname "$0")/env.sh"
+cd "$MIRO_RL_ROOT"
+cargo build --release --locked -p miro_rl_nodes -p miro_rl_cli --bins
+P="$MIRO_RL_PREFIX"
+rm -rf "$P"
+mkdir -p "$P/lib/miro_rl" "$P/share/miro_rl" "$P/lib/python3/dist-packages" "$P/bin"
+touch "$P/.catkin"
+for b in battery_learner engagement_learner miro_bridge mock_miro miro_rl_rostest; do
+  cp "target/release/$b" "$P/lib/miro_rl/$b"
+done
+cp target/release/miro-rl "$P/bin/miro-rl"
+cp package.xml "$P/share/miro_rl/"
+for d in launch config tests; do ln -s "$MIRO_RL_ROOT/$d" "$P/share/miro_rl/$d"; done
+# Message packages: the .msg files for rospack/rosmsg, Python classes for rostopic and tests.
+for pkg in miro2_msg miro_rl_msgs; do
+  mkdir -p "$P/share/$pkg"
+  cp "msg/$pkg/package.xml" "$P/share/$pkg/"
+  ln -s "$MIRO_RL_ROOT/msg/$pkg/msg" "$P/share/$pkg/msg"
+done
+python=/usr/bin/python3
+genpy=""
+for g in /usr/lib/genpy/genmsg_py.py /opt/ros/*/lib/genpy/genmsg_py.py; do [ -f "$g" ] && genpy="$g" && break; done
+[ -n "$genpy" ] || { echo "build: genmsg_py.py not found (install ROS 1 first: scripts/install-deps.sh)" >&2; exit 1; }
+share_of() { # the folder holding <pkg>/msg for a standard package
+  for d in ${ROS_PACKAGE_PATH//:/ } /opt/ros/*/share /usr/share; do
+    [ -d "$d/$1/msg" ] && { echo "$d/$1/msg"; return; }
+  done
+  echo "build: cannot find the $1 messages" >&2; exit 1
+}
+inc=(-Imiro2_msg:msg/miro2_msg/msg -Imiro_rl_msgs:msg/miro_rl_msgs/msg)
+for s in std_msgs sensor_msgs geometry_msgs nav_msgs; do inc+=("-I$s:$(share_of $s)"); done
+for pkg in miro2_msg miro_rl_msgs; do
+  out="$P/lib/python3/dist-packages/$pkg"
+  mkdir -p "$out/msg"
+  $python "$genpy" -p "$pkg" "${inc[@]}" -o "$out/msg" msg/$pkg/msg/*.msg
+  $python "$genpy" --initpy -p "$pkg" -o "$out/msg"
+  : > "$out/__init__.py"
+done
+echo "build: installed into $P"

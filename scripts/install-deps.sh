@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs what miro_rl needs on a fresh machine: ROS 1 (Debian's packages, unless a ROS
+# distribution such as Noetic is already under /opt/ros), fonts for PNG plots, and a Rust
+# toolchain check. Idempotent: does nothing that is already done. Needs root for apt-get.
+set -euo pipefail
+
+ROS_DEBS=(ros-core python3-rostest python3-rospy ros-std-msgs ros-sensor-msgs ros-geometry-msgs ros-nav-msgs
+  ros-std-srvs python3-std-msgs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-srvs)
+EXTRA_DEBS=(fonts-dejavu-core)
+
+have_ros() {
+  if compgen -G "/opt/ros/*/setup.bash" >/dev/null; then return 0; fi
+  command -v roscore >/dev/null && [ -d /usr/share/std_srvs/srv ] && [ -d /usr/share/nav_msgs/msg ] \
+    && [ -x /usr/lib/genpy/genmsg_py.py ] && [ -d /usr/share/rostest/nodes ]
+}
+
+missing=()
+if ! have_ros; then missing+=("${ROS_DEBS[@]}"); fi
+for p in "${EXTRA_DEBS[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
+  echo "install-deps: apt-get install ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+command -v cargo >/dev/null || { echo "install-deps: cargo not found: install Rust (rustup) first" >&2; exit 1; }
+echo "install-deps: ROS 1 and system packages ready"
