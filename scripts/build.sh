@@ -11,7 +11,7 @@ P="$MIRO_RL_PREFIX"
 rm -rf "$P"
 mkdir -p "$P/lib/miro_rl" "$P/share/miro_rl" "$P/lib/python3/dist-packages" "$P/bin"
 touch "$P/.catkin"
-for b in battery_learner engagement_learner miro_bridge mock_miro miro_rl_rostest; do
+for b in battery_learner engagement_learner miro_bridge mock_miro; do
   cp "target/release/$b" "$P/lib/miro_rl/$b"
 done
 cp target/release/miro-rl "$P/bin/miro-rl"

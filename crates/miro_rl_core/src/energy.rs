@@ -532,12 +532,23 @@ pub struct OnlineEnergy {
     pub updates: u64,
     pub episodes: u64,
     last: Option<(usize, EnergyAction)>,
+    last_decision: Option<(usize, EnergyAction)>,
     steps_since_dock: u32,
 }
 
 impl OnlineEnergy {
     pub fn new(table: QTable, cfg: EnergyConfig, epsilon: f64, learning: bool, episodes: u64) -> Self {
-        OnlineEnergy { table, cfg, epsilon, learning, updates: 0, episodes, last: None, steps_since_dock: 0 }
+        OnlineEnergy {
+            table,
+            cfg,
+            epsilon,
+            learning,
+            updates: 0,
+            episodes,
+            last: None,
+            last_decision: None,
+            steps_since_dock: 0,
+        }
     }
 
     pub fn config(&self) -> &EnergyConfig {
@@ -577,6 +588,13 @@ impl OnlineEnergy {
         }
         let mut d = decide(&self.table, &self.cfg.voltage_map, voltage, mode);
         d.level = level;
+        // A state the table has no preference in (never visited in training, e.g. charging at
+        // level 1 when the dock restores two levels a step) keeps the decision in force.
+        if d.q_play == d.q_dock {
+            if let Some((_, previous)) = self.last_decision {
+                d.action = previous;
+            }
+        }
         if self.learning {
             let policy = EpsilonGreedy { epsilon: self.epsilon, decay: 1.0 };
             d.action = EnergyAction::from_index(policy.choose(self.table.row(s), rng));
@@ -584,6 +602,7 @@ impl OnlineEnergy {
         if !depleted {
             self.last = Some((s, d.action));
         }
+        self.last_decision = Some((s, d.action));
         d
     }
 
@@ -630,10 +649,18 @@ impl LevelTracker {
             None => raw,
             Some(cur) if raw > cur => {
                 // Rising: the filtered voltage must clear the boundary above `cur` by the margin.
-                if map.level(f - self.hysteresis) > cur { map.level(f - self.hysteresis) } else { cur }
+                if map.level(f - self.hysteresis) > cur {
+                    map.level(f - self.hysteresis)
+                } else {
+                    cur
+                }
             }
             Some(cur) if raw < cur => {
-                if map.level(f + self.hysteresis) < cur { map.level(f + self.hysteresis) } else { cur }
+                if map.level(f + self.hysteresis) < cur {
+                    map.level(f + self.hysteresis)
+                } else {
+                    cur
+                }
             }
             Some(cur) => cur,
         };
@@ -675,6 +702,13 @@ mod online_tests {
         // Depleted after 2 playing steps: penalty -200, terminal.
         assert_eq!(o.table.get(state_index(Mode::Playing, 1), 0), -20.0);
         assert_eq!((o.updates, o.episodes), (2, 1));
+        // An unlearned state keeps the decision in force: arriving at the dock at level 1.
+        let trained = train(&EnergyConfig::default(), &mut rng).table;
+        let mut o = OnlineEnergy::new(trained, EnergyConfig::default(), 0.0, false, 0);
+        assert_eq!(o.observe(Mode::Playing, 1, 4.3, &mut rng).action, EnergyAction::GoToDock);
+        assert_eq!(o.observe(Mode::Charging, 1, 4.3, &mut rng).action, EnergyAction::GoToDock);
+        assert_eq!(o.observe(Mode::Charging, 2, 4.5, &mut rng).action, EnergyAction::GoToDock);
+        assert_eq!(o.observe(Mode::Charging, 6, 5.3, &mut rng).action, EnergyAction::Play);
         let mut frozen = OnlineEnergy::new(QTable::new(2 * LEVELS, 2), EnergyConfig::default(), 0.5, false, 0);
         frozen.observe(Mode::Playing, 2, 4.5, &mut rng);
         frozen.observe(Mode::Playing, 1, 4.3, &mut rng);

@@ -87,9 +87,10 @@ pub fn action_labels() -> Vec<String> {
     EngageAction::ALL.iter().map(|a| a.label().to_string()).collect()
 }
 
-/// What happens when the recognised face is not a registered person.
+/// What happens when the recognised face is not a registered person. (De)serialised as a plain
+/// string, which every param source (YAML, the ROS parameter server) can carry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(try_from = "String", into = "String")]
 pub enum UnknownPerson {
     /// Engage with the shared guest table ([`GUEST`]); no registered person's table is touched.
     Guest,
@@ -97,6 +98,29 @@ pub enum UnknownPerson {
     Ignore,
     /// Register the newcomer: a fresh table of their own.
     Register,
+}
+
+impl TryFrom<String> for UnknownPerson {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        match s.as_str() {
+            "guest" => Ok(UnknownPerson::Guest),
+            "ignore" => Ok(UnknownPerson::Ignore),
+            "register" => Ok(UnknownPerson::Register),
+            other => Err(format!("unknown_person {other:?} is not one of guest, ignore, register")),
+        }
+    }
+}
+
+impl From<UnknownPerson> for String {
+    fn from(u: UnknownPerson) -> String {
+        match u {
+            UnknownPerson::Guest => "guest",
+            UnknownPerson::Ignore => "ignore",
+            UnknownPerson::Register => "register",
+        }
+        .to_string()
+    }
 }
 
 /// The id of the shared table used for unregistered people under [`UnknownPerson::Guest`].

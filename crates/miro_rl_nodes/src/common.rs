@@ -51,9 +51,9 @@ pub fn config_section<T: DeserializeOwned + Validate + Default>(name: &str, key:
     let file: String = param("~config_file", String::new())?;
     let source = if file.is_empty() { String::new() } else { format!("{file}: ") };
     let value: T = match rosrust::param(name) {
-        Some(p) if p.exists().unwrap_or(false) => p
-            .get::<T>()
-            .map_err(|e| StartError(format!("{source}key `{key}` (param {}): {e}", resolved(name))))?,
+        Some(p) if p.exists().unwrap_or(false) => {
+            p.get::<T>().map_err(|e| StartError(format!("{source}key `{key}` (param {}): {e}", resolved(name))))?
+        }
         _ => T::default(),
     };
     value.validate(key).map_err(|e: ConfigError| StartError(format!("{source}{e} (param {})", resolved(name))))?;
@@ -77,16 +77,20 @@ pub fn robot_name() -> Result<String, StartError> {
     Ok(name)
 }
 
-/// `~data_dir`, else `$ROS_HOME/miro_rl`, else `~/.ros/miro_rl`.
+/// `~data_dir` (when set and not empty), else `$ROS_HOME/miro_rl/<robot>`, else
+/// `~/.ros/miro_rl/<robot>`: one folder per robot, so robots on one master never share tables.
 pub fn data_dir() -> Result<PathBuf, StartError> {
+    let robot = robot_name()?;
     let default = std::env::var("ROS_HOME")
         .map(PathBuf::from)
         .or_else(|_| std::env::var("HOME").map(|h| PathBuf::from(h).join(".ros")))
         .unwrap_or_else(|_| PathBuf::from("."))
-        .join("miro_rl");
-    let dir: String = param("~data_dir", default.to_string_lossy().into_owned())?;
-    let dir = PathBuf::from(dir);
-    std::fs::create_dir_all(&dir).map_err(|e| StartError(format!("cannot create data folder {}: {e}", dir.display())))?;
+        .join("miro_rl")
+        .join(robot);
+    let dir: String = param("~data_dir", String::new())?;
+    let dir = if dir.is_empty() { default } else { PathBuf::from(dir) };
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| StartError(format!("cannot create data folder {}: {e}", dir.display())))?;
     Ok(dir)
 }
 

@@ -191,7 +191,9 @@ fn main() {
         let smoothing: f64 = param("~voltage_smoothing", 0.2)?;
         let hysteresis: f64 = param("~voltage_hysteresis", 0.02)?;
         if !(0.0..=1.0).contains(&epsilon) || !(smoothing > 0.0 && smoothing <= 1.0) || !(hysteresis >= 0.0) {
-            return Err(StartError("~online_epsilon and ~voltage_smoothing lie in [0, 1], ~voltage_hysteresis >= 0".into()));
+            return Err(StartError(
+                "~online_epsilon and ~voltage_smoothing lie in [0, 1], ~voltage_hysteresis >= 0".into(),
+            ));
         }
         let online = match miro_rl_store::load_table_if_present(
             &path,

@@ -74,11 +74,7 @@ impl Node {
                 }
                 Event::StepEnded { person, state, action, reward, updated, q, .. } => {
                     if *updated {
-                        ros_info!(
-                            "{person}: Q({}, {}) = {q:.2} after reward {reward}",
-                            state.label(),
-                            action.label()
-                        );
+                        ros_info!("{person}: Q({}, {}) = {q:.2} after reward {reward}", state.label(), action.label());
                     }
                     status = true;
                 }
@@ -194,8 +190,9 @@ fn load_models(learner: &mut EngagementLearner, dir: &std::path::Path) -> Result
             continue;
         }
         let path = dir.join(person_table_name(&id));
-        let (file, table) = load_table(&path, TableKind::Engagement, &engagement::state_labels(), &engagement::action_labels())
-            .map_err(|e| StartError(format!("{e}; move or repair it")))?;
+        let (file, table) =
+            load_table(&path, TableKind::Engagement, &engagement::state_labels(), &engagement::action_labels())
+                .map_err(|e| StartError(format!("{e}; move or repair it")))?;
         if file.person.as_deref() != Some(id.as_str()) {
             return Err(StartError(format!(
                 "{}: refused: the table belongs to {:?}, not {id:?} (the file was left untouched)",
@@ -251,7 +248,11 @@ fn main() {
             let input = if m.action == "go_to_dock" { Input::Pause } else { Input::Resume };
             let mut n = n.lock().unwrap();
             if (input == Input::Pause) != n.learner.is_paused() {
-                ros_info!("energy level says {}: engagement {}", m.action, if input == Input::Pause { "paused" } else { "resumed" });
+                ros_info!(
+                    "energy level says {}: engagement {}",
+                    m.action,
+                    if input == Input::Pause { "paused" } else { "resumed" }
+                );
             }
             n.handle(input);
         })?;

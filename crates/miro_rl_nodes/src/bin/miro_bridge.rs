@@ -128,18 +128,19 @@ fn main() {
         let illum = rosrust::publish::<std_msgs::UInt32MultiArray>(&format!("{base}/control/illum"), 5)?;
 
         let b = bridge.clone();
-        let _battery = rosrust::subscribe(&format!("{base}/sensors/battery"), 10, move |m: miro2_msg::BatteryState| {
-            let mut b = b.lock().unwrap();
-            match check_voltage(f64::from(m.voltage)) {
-                Ok(v) => {
-                    let _ = b.voltage_pub.send(std_msgs::Float32 { data: v as f32 });
+        let _battery =
+            rosrust::subscribe(&format!("{base}/sensors/battery"), 10, move |m: miro2_msg::BatteryState| {
+                let mut b = b.lock().unwrap();
+                match check_voltage(f64::from(m.voltage)) {
+                    Ok(v) => {
+                        let _ = b.voltage_pub.send(std_msgs::Float32 { data: v as f32 });
+                    }
+                    Err(e) => {
+                        b.rejected += 1;
+                        ros_warn_throttle!(5.0, "not relaying battery reading: {e} ({} refused so far)", b.rejected);
+                    }
                 }
-                Err(e) => {
-                    b.rejected += 1;
-                    ros_warn_throttle!(5.0, "not relaying battery reading: {e} ({} refused so far)", b.rejected);
-                }
-            }
-        })?;
+            })?;
         let b = bridge.clone();
         let _head = rosrust::subscribe(&format!("{base}/sensors/touch_head"), 50, move |m: std_msgs::UInt16| {
             let mut b = b.lock().unwrap();

@@ -54,7 +54,10 @@ fn summary(m: &Mock) -> String {
 }
 
 fn load_personas(files: &[String]) -> Result<Vec<Persona>, StartError> {
-    files.iter().map(|f| miro_rl_store::load_config::<Persona>(Path::new(f)).map_err(|e| StartError(e.to_string()))).collect()
+    files
+        .iter()
+        .map(|f| miro_rl_store::load_config::<Persona>(Path::new(f)).map_err(|e| StartError(e.to_string())))
+        .collect()
 }
 
 fn main() {
@@ -107,7 +110,11 @@ fn main() {
             let mut m = m.lock().unwrap();
             if j.position.len() != 4 {
                 m.rejected += 1;
-                ros_warn_throttle!(5.0, "kinematic_joints: position vector wrong size ({} != 4), ignoring input data", j.position.len());
+                ros_warn_throttle!(
+                    5.0,
+                    "kinematic_joints: position vector wrong size ({} != 4), ignoring input data",
+                    j.position.len()
+                );
                 return;
             }
             m.joints = clamp_joints([j.position[0], j.position[1], j.position[2], j.position[3]]);
@@ -117,7 +124,11 @@ fn main() {
             if v.data.len() != COSMETIC_LEN {
                 let mut m = m.lock().unwrap();
                 m.rejected += 1;
-                ros_warn_throttle!(5.0, "cosmetic_joints: {} values, expected {COSMETIC_LEN}, ignoring input data", v.data.len());
+                ros_warn_throttle!(
+                    5.0,
+                    "cosmetic_joints: {} values, expected {COSMETIC_LEN}, ignoring input data",
+                    v.data.len()
+                );
             }
         })?;
         let m = mock.clone();
