@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# All the tests, on a fresh machine too: installs what is missing (ROS 1 packages), builds the
+# release suite, then runs
+#   1. cargo test --workspace: the ROS-free crates (learning core, store, MiRo-E model, CLI) and
+#      the nodes crate's tests, which start their own roscore;
+#   2. every rostest in tests/*.test, against the mock robot on a real master.
+# Prints one `N passed, N failed` line and exits non-zero if anything failed.
+#
+#   scripts/test.sh [rostest-file-name ...]    (default: all of tests/*.test)
+set -uo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+bash "$here/install-deps.sh" || exit 1
+bash "$here/build.sh" || exit 1
+source "$here/env.sh"
+cd "$MIRO_RL_ROOT"
+export ROS_HOME="${ROS_HOME:-$(mktemp -d)}"
+
+passed=0
+failed=0
+failures=()
+run() {
+  local name="$1"
+  shift
+  echo "=== $name"
+  local t0=$SECONDS
+  if "$@"; then
+    passed=$((passed + 1))
+    echo "=== $name: passed ($((SECONDS - t0)) s)"
+  else
+    failed=$((failed + 1))
+    failures+=("$name")
+    echo "=== $name: FAILED ($((SECONDS - t0)) s)"
+  fi
+}
+
+if [ $# -eq 0 ]; then
+  run "cargo test --workspace" cargo test --workspace --locked
+  set -- tests/*.test
+fi
+export MIRO_RL_TEST_REPORT="$ROS_HOME/report.txt"
+for t in "$@"; do
+  # rostest's own exit code is the verdict (0 all passed, 2 failures, 1 errors); never --text.
+  : > "$MIRO_RL_TEST_REPORT"
+  run "rostest $(basename "$t")" rostest miro_rl "$(basename "$t")"
+  sed 's/^/    /' "$MIRO_RL_TEST_REPORT"
+done
+
+echo "$passed passed, $failed failed"
+for f in "${failures[@]}"; do echo "  failed: $f"; done
+[ "$failed" -eq 0 ]

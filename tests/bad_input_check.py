@@ -1,0 +1,178 @@
+#!/usr/bin/python3
+"""Bad input on the suite's topics: NaN, negative and absurd battery voltages; touch bitmasks
+with undefined bits; a 1 kHz flood of touch readings; empty, malformed and unknown person ids;
+touch events of an unknown kind; control arrays of the wrong length. Every node keeps running
+(each still answers good input afterwards), counts what it refused, and learns nothing from it."""
+import math
+import os
+import shutil
+import time
+import unittest
+
+import rospy
+import rostest
+import yaml
+from miro2_msg.msg import BatteryState
+from miro_rl_msgs.msg import EnergyDecision, EnergyStatus, EngagementStatus, Person, TouchEvent
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float32, Float32MultiArray, String, UInt16, UInt32MultiArray
+
+from helpers import report, Latest, parse_summary, wait_for
+
+BAD_VOLTAGES = [float("nan"), float("inf"), float("-inf"), -4.8, 0.0, 1e9, 250.0]
+
+
+def pub(topic, cls):
+    p = rospy.Publisher(topic, cls, queue_size=100)
+    wait_for(lambda: p.get_num_connections() > 0, 10)
+    return p
+
+
+class BadInput(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.energy = Latest("energy/status", EnergyStatus)
+        cls.decision = Latest("energy/decision", EnergyDecision)
+        cls.engagement = Latest("engagement/status", EngagementStatus)
+        cls.touch = Latest("touch", TouchEvent)
+        cls.relayed = Latest("battery_voltage", Float32)
+        cls.voltage = pub("battery_voltage", Float32)
+        cls.battery = pub("/miro/sensors/battery", BatteryState)
+        cls.head = pub("/miro/sensors/touch_head", UInt16)
+        cls.person = pub("person", Person)
+        cls.touch_event = pub("touch", TouchEvent)
+        assert wait_for(lambda: cls.energy.msg and cls.engagement.msg, 20), "no status from the learners"
+
+    def send_voltage(self, v, n=10):
+        for _ in range(n):
+            self.voltage.publish(Float32(v))
+            time.sleep(0.01)
+
+    def test_1_battery_voltages(self):
+        self.send_voltage(5.1, 30)
+        self.assertTrue(wait_for(lambda: self.energy.msg.level == 5, 5), "good 5.1 V reading not followed")
+        before = self.energy.msg
+        for v in BAD_VOLTAGES:
+            self.send_voltage(v)
+        self.assertTrue(wait_for(lambda: self.energy.msg.rejected_readings >= before.rejected_readings + 70, 5),
+                        "rejected_readings %d -> %d" % (before.rejected_readings, self.energy.msg.rejected_readings))
+        time.sleep(0.5)
+        after = self.energy.msg
+        report("battery_learner refused %d readings" % (after.rejected_readings - before.rejected_readings))
+        self.assertEqual(after.level, before.level)
+        self.assertEqual(after.action, "play")
+        self.assertEqual(after.online_updates, before.online_updates, "learned from bad readings")
+        self.assertEqual(list(after.q_play), list(before.q_play))
+        self.assertTrue(math.isfinite(after.voltage) and abs(after.voltage - 5.1) < 0.05, after.voltage)
+
+    def test_2_robot_battery_messages(self):
+        n = self.relayed.count
+        for v in BAD_VOLTAGES:
+            for _ in range(5):
+                self.battery.publish(BatteryState(voltage=v))
+                time.sleep(0.01)
+        time.sleep(0.5)
+        self.assertEqual(self.relayed.count, n, "the bridge relayed bad battery readings")
+        for _ in range(10):
+            self.battery.publish(BatteryState(voltage=5.05))
+            time.sleep(0.02)
+        self.assertTrue(wait_for(lambda: self.relayed.count > n, 5), "the bridge stopped relaying")
+        self.assertAlmostEqual(self.relayed.msg.data, 5.05, places=3)
+
+    def test_3_touch_bitmasks(self):
+        n = self.touch.count
+        for _ in range(20):
+            self.head.publish(UInt16(0xC000))
+            self.head.publish(UInt16(0xC010))
+            time.sleep(0.01)
+        self.head.publish(UInt16(0))
+        time.sleep(0.5)
+        self.assertEqual(self.touch.count, n, "undefined touch bits made an event")
+        # A 1 kHz flood of pats and releases for 2 s: debounced, never more than one per 0.25 s.
+        rate, sent, start = rospy.Rate(1000), 0, time.time()
+        while time.time() - start < 2.0:
+            self.head.publish(UInt16(0x0010 if sent % 2 == 0 else 0))
+            sent += 1
+            rate.sleep()
+        self.head.publish(UInt16(0))
+        elapsed = time.time() - start
+        time.sleep(0.5)
+        flood_events = self.touch.count - n
+        report("flood: %d readings in %.2f s (%.0f Hz) -> %d head pats" % (sent, elapsed, sent / elapsed, flood_events))
+        self.assertLessEqual(flood_events, int(elapsed / 0.25) + 1)
+        # Still alive: one real pat makes one event.
+        n = self.touch.count
+        self.head.publish(UInt16(0x0010))
+        time.sleep(0.1)
+        self.head.publish(UInt16(0))
+        self.assertTrue(wait_for(lambda: self.touch.count > n, 3), "the bridge stopped reporting pats")
+        self.assertEqual(self.touch.msg.kind, "head_pat")
+
+    def test_4_person_ids_and_touch_kinds(self):
+        before = self.engagement.msg
+        bad = [Person(id="", confidence=0.9), Person(id="../../etc/passwd", confidence=0.9),
+               Person(id="al ice", confidence=0.9), Person(id="x" * 300, confidence=0.9),
+               Person(id="alice", confidence=float("nan")), Person(id="alice", confidence=7.0)]
+        for m in bad * 3:
+            self.person.publish(m)
+            time.sleep(0.02)
+        for kind in ["", "tickle", "HEAD_PAT"]:
+            self.touch_event.publish(TouchEvent(kind=kind))
+            time.sleep(0.02)
+        want = before.rejected_inputs + 3 * len(bad) + 3
+        self.assertTrue(wait_for(lambda: self.engagement.msg.rejected_inputs >= want, 5),
+                        "rejected_inputs %d, want %d" % (self.engagement.msg.rejected_inputs, want))
+        self.assertEqual(self.engagement.msg.person, "", "a refused person started an episode")
+        # An unknown (valid) face engages as the guest and never gets, or touches, a table of its own.
+        for _ in range(10):
+            self.person.publish(Person(id="mallory", confidence=0.9))
+            time.sleep(0.05)
+        self.assertTrue(wait_for(lambda: self.engagement.msg.person != "", 5), "no episode with an unknown face")
+        s = self.engagement.msg
+        report("unknown face engaged as %r; persons with tables: %s" % (s.person, list(s.persons)))
+        self.assertNotEqual(s.person, "mallory")
+        self.assertNotIn("mallory", s.persons)
+        data_dir = rospy.get_param("~data_dir")
+        self.assertFalse(os.path.exists(os.path.join(data_dir, "engagement_mallory.yaml")))
+        alice = os.path.join(data_dir, "engagement_alice.yaml")
+        if os.path.exists(alice):  # registered persons get a table at once: it must still be blank
+            with open(alice) as fh:
+                table = yaml.safe_load(fh)
+            self.assertTrue(all(q == 0 for row in table["q"] for q in row), table["q"])
+
+    def test_5_control_arrays(self):
+        summary = Latest("/rogue/mock/summary", String)
+        self.assertTrue(wait_for(lambda: summary.msg, 10), "no summary from the rogue mock")
+        before = parse_summary(summary.msg.data)["rejected_controls"]
+        joints = pub("/rogue/control/kinematic_joints", JointState)
+        cosmetic = pub("/rogue/control/cosmetic_joints", Float32MultiArray)
+        illum = pub("/rogue/control/illum", UInt32MultiArray)
+        for _ in range(3):
+            joints.publish(JointState(position=[0.1, 0.2, 0.3]))
+            cosmetic.publish(Float32MultiArray(data=[0.5] * 5))
+            illum.publish(UInt32MultiArray(data=[0xFF0000FF] * 2))
+            time.sleep(0.05)
+        self.assertTrue(wait_for(lambda: parse_summary(summary.msg.data)["rejected_controls"] >= before + 9, 5),
+                        summary.msg.data)
+        n = parse_summary(summary.msg.data)["rejected_controls"]
+        joints.publish(JointState(position=[0.0, 0.5, 0.0, 0.0]))
+        cosmetic.publish(Float32MultiArray(data=[0.5] * 6))
+        illum.publish(UInt32MultiArray(data=[0xFF0000FF] * 6))
+        time.sleep(0.5)
+        self.assertEqual(parse_summary(summary.msg.data)["rejected_controls"], n, "good controls refused")
+        report("rogue mock refused %d wrong-length control arrays" % (n - before))
+
+    def test_6_still_deciding(self):
+        # After all that the battery learner still decides from good readings: 4.3 V is level 1.
+        for _ in range(40):
+            self.battery.publish(BatteryState(voltage=4.3))
+            time.sleep(0.02)
+        self.assertTrue(wait_for(lambda: self.decision.msg and self.decision.msg.action == "go_to_dock", 5),
+                        "no go-to-dock decision at 4.3 V")
+        report("decision at 4.3 V: " + self.decision.msg.reason)
+        shutil.rmtree(rospy.get_param("~data_dir"), ignore_errors=True)
+
+
+if __name__ == "__main__":
+    rospy.init_node("bad_input_check")
+    rostest.rosrun("miro_rl", "bad_input", BadInput)

@@ -1,0 +1,13 @@
+# The engagement config for rostests: the paper's learning parameters, shorter actions, and a
+# lower starting temperature so a minute of simulated interaction shows learning.
+engagement:
+  learning_rate: 0.5
+  discount: 0.9
+  initial_temperature: 10.0
+  temperature_discount: 0.9
+  min_temperature: 1.0
+  head_pat_reward: 10.0
+  action_duration: 1.2
+  reward_window: 0.4
+  unknown_person: guest
+  persons: [alice, bob]

@@ -1,0 +1,53 @@
+"""Shared bits of the rostest nodes: waiting on topics, parsing the mock's summary."""
+import os
+import sys
+import time
+
+import rospy
+
+
+def report(line):
+    """A figure for the reader: rostest keeps a test node's stdout only in its XML, so it goes
+    to stderr and, when scripts/test.sh sets MIRO_RL_TEST_REPORT, to that file as well."""
+    sys.stderr.write(line + "\n")
+    path = os.environ.get("MIRO_RL_TEST_REPORT")
+    if path:
+        with open(path, "a") as f:
+            f.write(line + "\n")
+
+
+def wait_for(predicate, timeout, step=0.05):
+    """Polls `predicate` until it is true or `timeout` seconds pass; returns its last value."""
+    end = time.time() + timeout
+    value = predicate()
+    while not value and time.time() < end and not rospy.is_shutdown():
+        time.sleep(step)
+        value = predicate()
+    return value
+
+
+def parse_summary(text):
+    out = {}
+    for kv in text.split():
+        if "=" in kv:
+            k, v = kv.split("=", 1)
+            try:
+                out[k] = float(v) if v not in ("true", "false") else v == "true"
+            except ValueError:
+                out[k] = v
+    return out
+
+
+class Latest:
+    """Keeps the latest message of a topic, and how many came."""
+
+    def __init__(self, topic, cls):
+        self.msg = None
+        self.count = 0
+        self.all = []
+        rospy.Subscriber(topic, cls, self._on)
+
+    def _on(self, m):
+        self.msg = m
+        self.count += 1
+        self.all.append((time.time(), m))
