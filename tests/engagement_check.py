@@ -45,13 +45,18 @@ class Engagement(unittest.TestCase):
         report("%d actions in %.0f s" % (actions.count, duration))
         for key in sorted(visits):
             report("  %-6s %-20s %3d choices  p(liked) %.3f -> %.3f" % (key + (visits[key], first[key], last[key])))
+        # A stray pat (the personas give one now and then) can lock in a wrong action in a rarely
+        # visited state, as in the paper's reward-only updates; so the verdict is per persona:
+        # in its most visited state the liked action's probability rises by more than 0.3, and
+        # over all states visited four times or more, weighted by visits, it ends above 0.6.
         for person in personas:
             keys = [k for k in visits if k[0] == person and visits[k] >= 4]
             self.assertTrue(keys, "no state visited four times with %s" % person)
-            for k in keys:
-                self.assertGreater(last[k], first[k], "p(liked) did not rise for %s in %s" % k)
-            mean_last = sum(last[k] for k in keys) / len(keys)
-            self.assertGreater(mean_last, 0.5, "%s: mean p(liked) only %.3f" % (person, mean_last))
+            top = max(keys, key=lambda k: visits[k])
+            self.assertGreater(last[top] - first[top], 0.3, "p(liked) did not rise for %s in %s" % top)
+            mean_last = sum(last[k] * visits[k] for k in keys) / sum(visits[k] for k in keys)
+            report("  %s: p(liked) ends at %.3f on average (weighted by visits)" % (person, mean_last))
+            self.assertGreater(mean_last, 0.6, "%s: mean p(liked) only %.3f" % (person, mean_last))
 
         # One table per person, saved on request; the two differ where their likes differ.
         save = rospy.ServiceProxy("engagement_learner/save", Trigger)
