@@ -40,7 +40,8 @@ def line(_event):
             row = g.states.index(g.state) if g.state in g.states else 0
             n = len(g.actions)
             probs = g.probabilities[row * n:(row + 1) * n]
-            p = " p(%s)=[%s]" % (g.state, ", ".join("%s %.2f" % (a, x) for a, x in zip(g.actions, probs)))
+            q = g.q[row * n:(row + 1) * n]
+            p = " in %s: %s" % (g.state, ", ".join("%s Q=%.1f p=%.2f" % (a, v, x) for a, v, x in zip(g.actions, q, probs)))
         parts.append("engaging %s%s T=%s%s actions=%d" % (
             who, " (paused)" if g.paused else "", short(g.temperature), p, state["actions"]))
     mock = dict(kv.split("=", 1) for kv in state["mock"].split() if "=" in kv)

@@ -10,7 +10,7 @@ import unittest
 import rospy
 import rostest
 import yaml
-from miro_rl_msgs.msg import EngagementAction
+from miro_rl_msgs.msg import EngagementAction, TouchEvent
 from std_srvs.srv import Trigger
 
 from helpers import report, Latest, wait_for
@@ -28,6 +28,7 @@ class Engagement(unittest.TestCase):
                 p = yaml.safe_load(fh)
             personas[p["name"]] = p["likes"]
         actions = Latest("engagement/action", EngagementAction)
+        touches = Latest("touch", TouchEvent)
         self.assertTrue(wait_for(lambda: actions.count, 30), "no engagement action within 30 s")
         time.sleep(duration)
 
@@ -42,7 +43,10 @@ class Engagement(unittest.TestCase):
             first.setdefault(key, p)
             last[key] = p
             visits[key] = visits.get(key, 0) + 1
-        report("%d actions in %.0f s" % (actions.count, duration))
+        kinds = [m.kind for _, m in touches.all]
+        report("%d actions in %.0f s; %d head pats, %d body pats, %d end signals" % (
+            actions.count, duration, kinds.count("head_pat"), kinds.count("body_pat"), kinds.count("end_signal")))
+        self.assertGreater(kinds.count("end_signal"), 0, "no user ever gave the end signal")
         for key in sorted(visits):
             report("  %-6s %-20s %3d choices  p(liked) %.3f -> %.3f" % (key + (visits[key], first[key], last[key])))
         # A stray pat (the personas give one now and then) can lock in a wrong action in a rarely

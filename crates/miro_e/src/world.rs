@@ -201,6 +201,9 @@ pub struct Users {
     next_arrival: f64,
     last_seq: u64,
     motion: MotionState,
+    /// The present user has decided to end the episode: the stroke and the leaving are queued,
+    /// and actions the robot starts meanwhile get no reaction (and cannot cancel the stroke).
+    ending: bool,
     gestures: VecDeque<(f64, Gesture)>,
     /// Actions each persona has seen, and how many it liked.
     pub seen: Vec<(u64, u64)>,
@@ -224,6 +227,7 @@ impl Users {
             present: false,
             last_seq: 0,
             motion: MotionState::Inactive,
+            ending: false,
             gestures: VecDeque::new(),
             seen: vec![(0, 0); n],
         }
@@ -237,6 +241,10 @@ impl Users {
     /// The robot started action number `seq` (the bridge's motion-state report).
     pub fn observe<R: Rng + ?Sized>(&mut self, seq: u64, behaviour: Behaviour, now: f64, rng: &mut R) {
         if !self.present || seq == self.last_seq {
+            return;
+        }
+        if self.ending {
+            self.last_seq = seq;
             return;
         }
         let action = match behaviour {
@@ -265,6 +273,7 @@ impl Users {
             None => now + 1.0,
         };
         if r.end_after {
+            self.ending = true;
             self.gestures.push_back((feedback_done, Gesture::Stroke));
             self.gestures.push_back((feedback_done + self.schedule.stroke_time + 0.6, Gesture::Leave));
         }
@@ -275,6 +284,7 @@ impl Users {
     pub fn tick<R: Rng + ?Sized>(&mut self, now: f64, rng: &mut R) -> Touches {
         if !self.present && now >= self.next_arrival && !self.users.is_empty() {
             self.present = true;
+            self.ending = false;
             self.motion = MotionState::Inactive;
             self.users[self.current].begin_episode(rng);
         }
@@ -378,5 +388,37 @@ mod tests {
         }
         assert_eq!(events, vec![TouchEvent::HeadPat, TouchEvent::EndSignal]);
         assert_eq!(users.seen, vec![(2, 1)]);
+    }
+
+    #[test]
+    fn a_new_action_after_the_last_pat_does_not_cancel_the_end_signal() {
+        // The learner closes a step on the head pat and starts the next action at once; the
+        // user, who had decided to end after the pat, still strokes the back.
+        let persona: Persona = serde_yaml::from_str(
+            "name: alice\nlikes: {inactive: track_ball}\nhead_pat_probability: 1.0\nstray_pat_probability: 0.0\nbody_pat_probability: 0.0\nepisode_steps: [1, 1]\npat_delay: [0.5, 0.5]\n",
+        )
+        .unwrap();
+        let mut users = Users::new(vec![persona], UserSchedule::default());
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut dec = TouchDecoder::new(TouchConfig::default());
+        let (mut events, mut seq, mut t) = (vec![], 0, 0.0);
+        while t < 12.0 {
+            if users.present().is_some() && seq == 0 {
+                seq = 1;
+                users.observe(seq, Behaviour::TrackBall, t, &mut rng);
+            }
+            let touch = users.tick(t, &mut rng);
+            let new = dec.head(touch.head, t).unwrap().into_iter().chain(dec.body(touch.body, t).unwrap());
+            for e in new {
+                if e == TouchEvent::HeadPat && seq == 1 {
+                    seq = 2;
+                    users.observe(seq, Behaviour::RespondToSound, t, &mut rng);
+                }
+                events.push(e);
+            }
+            t += 0.02;
+        }
+        assert_eq!(events, vec![TouchEvent::HeadPat, TouchEvent::EndSignal]);
+        assert_eq!(users.seen, vec![(1, 1)]);
     }
 }
