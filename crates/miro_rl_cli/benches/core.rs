@@ -44,7 +44,8 @@ fn main() {
     println!("miro_rl_cli bench `core` ({RUNS} runs each; median / min)");
 
     let cfg = EnergyConfig::default();
-    let (median, min, updates) = measure(RUNS, || {
+    // A training takes about a millisecond: many runs cost little and steady the figure.
+    let (median, min, updates) = measure(10 * RUNS, || {
         let t = energy::train(&cfg, &mut ChaCha8Rng::seed_from_u64(0));
         t.episodes.iter().map(|e| u64::from(e.steps)).sum()
     });
@@ -90,14 +91,27 @@ fn main() {
 
     let seeds = 10_000;
     let threads = default_threads();
-    let t = Instant::now();
-    let tally = miro_rl_cli::sweep(&cfg, 0, seeds, threads, None);
-    let wall = t.elapsed();
+    let sweeps = 3;
+    let mut walls = Vec::with_capacity(sweeps);
+    let mut tally = None;
+    for _ in 0..sweeps {
+        let t = Instant::now();
+        let this = miro_rl_cli::sweep(&cfg, 0, seeds, threads, None);
+        walls.push(t.elapsed());
+        if let Some(previous) = tally {
+            assert_eq!(previous, this, "a sweep's tally depends only on its seeds");
+        }
+        tally = Some(this);
+    }
+    let tally = tally.expect("at least one sweep");
+    walls.sort();
+    let (median, min) = (walls[sweeps / 2], walls[0]);
     println!(
-        "sweep-energy, {seeds} seeds on {threads} threads: {:.3} s wall, {:.0} trainings/s, {:.1} M Q-updates/s; threshold level 1 for {} seeds, paper inversion {:.2} %",
-        wall.as_secs_f64(),
-        seeds as f64 / wall.as_secs_f64(),
-        tally.q_updates as f64 / wall.as_secs_f64() / 1e6,
+        "sweep-energy, {seeds} seeds on {threads} threads ({sweeps} sweeps): {:.3} / {:.3} s wall, {:.0} trainings/s, {:.1} M Q-updates/s (median); threshold level 1 for {} seeds, paper inversion {:.2} %",
+        median.as_secs_f64(),
+        min.as_secs_f64(),
+        seeds as f64 / median.as_secs_f64(),
+        tally.q_updates as f64 / median.as_secs_f64() / 1e6,
         tally.threshold_counts[1],
         tally.paper_inversion as f64 / seeds as f64 * 100.0
     );

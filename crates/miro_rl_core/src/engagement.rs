@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{check_range, join, ConfigError, Validate};
 use crate::policy::Softmax;
 use crate::qtable::QTable;
+use crate::table_file::{TableFile, TableKind};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -284,6 +285,28 @@ impl PersonModel {
         let mut p = [0.0; N_ACTIONS];
         crate::policy::softmax_into(self.table.row(state as usize), self.temperature, &mut p);
         p
+    }
+
+    /// The file form of this person's table, with the hyper-parameters it was learned with.
+    pub fn table_file(&self, person: &str, cfg: &EngagementConfig) -> TableFile {
+        let mut f =
+            TableFile::new(TableKind::Engagement, state_labels(), action_labels(), cfg.hyperparameters(), &self.table);
+        f.person = Some(person.to_string());
+        f.episodes = self.episodes;
+        f.steps = Some(self.steps);
+        f.temperature = Some(self.temperature);
+        f
+    }
+
+    /// The model a table file holds (its labels already checked by the loader); a file without
+    /// a temperature starts from the configured one.
+    pub fn from_table_file(file: &TableFile, table: QTable, cfg: &EngagementConfig) -> Self {
+        PersonModel {
+            table,
+            temperature: file.temperature.unwrap_or(cfg.initial_temperature),
+            episodes: file.episodes,
+            steps: file.steps.unwrap_or(0),
+        }
     }
 }
 

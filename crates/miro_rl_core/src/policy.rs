@@ -13,6 +13,7 @@ pub struct EpsilonGreedy {
 }
 
 impl EpsilonGreedy {
+    #[inline]
     pub fn choose<R: Rng + ?Sized>(&self, q: &[f64], rng: &mut R) -> usize {
         if rng.gen::<f64>() < self.epsilon {
             rng.gen_range(0..q.len())

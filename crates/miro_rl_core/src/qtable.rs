@@ -32,19 +32,27 @@ impl QTable {
         self.n_actions
     }
 
+    #[inline]
     pub fn get(&self, state: usize, action: usize) -> f64 {
         self.values[self.index(state, action)]
     }
 
+    #[inline]
     pub fn set(&mut self, state: usize, action: usize, value: f64) {
         let i = self.index(state, action);
         self.values[i] = value;
     }
 
     /// The Q-values of one state, indexed by action.
+    #[inline]
     pub fn row(&self, state: usize) -> &[f64] {
         assert!(state < self.n_states, "state {state} out of range");
         &self.values[state * self.n_actions..(state + 1) * self.n_actions]
+    }
+
+    /// All values, row-major.
+    pub(crate) fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.values
     }
 
     pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
@@ -52,11 +60,13 @@ impl QTable {
     }
 
     /// The greedy action of a state; ties go to the lowest action index.
+    #[inline]
     pub fn greedy(&self, state: usize) -> usize {
         argmax(self.row(state))
     }
 
     /// max_a Q(state, a).
+    #[inline]
     pub fn max(&self, state: usize) -> f64 {
         self.row(state).iter().copied().fold(f64::NEG_INFINITY, f64::max)
     }
@@ -64,6 +74,7 @@ impl QTable {
     /// Eq. 1: `Q(s,a) <- Q(s,a) + alpha * (r + gamma * max_a' Q(s',a') - Q(s,a))`.
     /// `next` is `None` for a terminal transition, which bootstraps nothing.
     /// Returns the temporal-difference error.
+    #[inline]
     pub fn update(
         &mut self,
         state: usize,
@@ -92,6 +103,7 @@ impl QTable {
         self.rows().map(<[f64]>::to_vec).collect()
     }
 
+    #[inline]
     fn index(&self, state: usize, action: usize) -> usize {
         assert!(
             state < self.n_states && action < self.n_actions,
@@ -104,6 +116,7 @@ impl QTable {
 }
 
 /// Index of the largest value; ties go to the lowest index.
+#[inline]
 pub fn argmax(values: &[f64]) -> usize {
     let mut best = 0;
     for (i, v) in values.iter().enumerate().skip(1) {

@@ -125,7 +125,9 @@ pub fn write_atomic_with(
         op: "save to",
         source: io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
     })?;
-    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    // One fixed temporary name per table (its single writer is the node that owns it): a save
+    // cut off by a crash leaves at most this one file behind, and the next save overwrites it.
+    let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
     let result = (|| {
         let mut f = File::create(&tmp)?;
         hook(Stage::Created)?;
@@ -275,7 +277,7 @@ mod tests {
     #[test]
     fn person_tables_are_listed() {
         let dir = tempfile::tempdir().unwrap();
-        for n in ["engagement_bob.yaml", "engagement_alice.yaml", "energy.yaml", ".engagement_x.yaml.tmp1"] {
+        for n in ["engagement_bob.yaml", "engagement_alice.yaml", "energy.yaml", ".engagement_x.yaml.tmp"] {
             fs::write(dir.path().join(n), "").unwrap();
         }
         assert_eq!(person_tables(dir.path()).unwrap(), vec!["alice", "bob"]);

@@ -58,5 +58,13 @@ fn a_table_survives_kill_9_mid_save() {
         last_seen = f.episodes;
     }
     assert!(last_seen > 0, "the child never saved");
+    // A kill mid-save may leave the temporary file; never more than one, and the next save
+    // takes it over.
+    let others = |dir: &Path| {
+        std::fs::read_dir(dir).unwrap().filter(|e| e.as_ref().unwrap().file_name() != "energy.yaml").count()
+    };
+    assert!(others(dir.path()) <= 1, "temporary files pile up");
+    save_table(&target, &file(last_seen + 1)).unwrap();
+    assert_eq!(others(dir.path()), 0, "a temporary file outlived a good save");
     println!("20 kills, table always whole; last generation seen {last_seen}");
 }

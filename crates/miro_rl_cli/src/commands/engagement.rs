@@ -4,10 +4,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use miro_rl_core::engagement::{
-    self, EngageAction, EngagementConfig, EngagementFile, MotionState, PersonModel, N_ACTIONS, N_STATES,
+    EngageAction, EngagementConfig, EngagementFile, MotionState, PersonModel, N_ACTIONS, N_STATES,
 };
 use miro_rl_core::persona::{self, EpisodeRecord, Persona};
-use miro_rl_core::table_file::{TableFile, TableKind};
+use miro_rl_core::table_file::TableFile;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -284,17 +284,7 @@ impl EngagementReport {
 
 /// The engagement table `--out` saves.
 pub fn table_file(cfg: &EngagementConfig, persona: &Persona, seed: u64, m: &PersonModel) -> TableFile {
-    let mut f = TableFile::new(
-        TableKind::Engagement,
-        engagement::state_labels(),
-        engagement::action_labels(),
-        cfg.hyperparameters(),
-        &m.table,
-    );
-    f.person = Some(persona.name.clone());
-    f.episodes = m.episodes;
-    f.steps = Some(m.steps);
-    f.temperature = Some(m.temperature);
+    let mut f = m.table_file(&persona.name, cfg);
     f.seed = Some(seed);
     f
 }

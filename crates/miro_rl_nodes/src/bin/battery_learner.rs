@@ -108,7 +108,8 @@ impl Learner {
         if self.online.learning {
             self.dirty = true;
         }
-        let changed = self.decision.is_none_or(|old| old.action != d.action);
+        // map_or, not is_none_or: that needs Rust 1.82 and the MSRV is 1.80.
+        let changed = self.decision.map_or(true, |old| old.action != d.action);
         self.decision = Some(d);
         if changed {
             let reason = self.reason(&d);
@@ -190,7 +191,9 @@ fn main() {
         let status_rate: f64 = param("~status_rate", 1.0)?;
         let smoothing: f64 = param("~voltage_smoothing", 0.2)?;
         let hysteresis: f64 = param("~voltage_hysteresis", 0.02)?;
-        if !(0.0..=1.0).contains(&epsilon) || !(smoothing > 0.0 && smoothing <= 1.0) || !(hysteresis >= 0.0) {
+        // Written so that NaN fails every check.
+        let valid = (0.0..=1.0).contains(&epsilon) && smoothing > 0.0 && smoothing <= 1.0 && hysteresis >= 0.0;
+        if !valid {
             return Err(StartError(
                 "~online_epsilon and ~voltage_smoothing lie in [0, 1], ~voltage_hysteresis >= 0".into(),
             ));

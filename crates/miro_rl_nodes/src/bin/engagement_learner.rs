@@ -15,7 +15,7 @@ use std::time::Duration;
 use miro_rl_core::engagement::{
     self, validate_person_id, EngagementConfig, EngagementLearner, Event, Input, MotionState, PersonModel, GUEST,
 };
-use miro_rl_core::table_file::{TableFile, TableKind};
+use miro_rl_core::table_file::TableKind;
 use miro_rl_nodes::common::{self, latched, param, trigger, Clock, SaveTimer, StartError};
 use miro_rl_nodes::msgs::{miro_rl_msgs, std_srvs};
 use miro_rl_store::{load_table, person_table_name, person_tables, save_table};
@@ -134,17 +134,7 @@ impl Node {
         let cfg = self.learner.config();
         let mut n = 0;
         for (id, m) in self.learner.models() {
-            let mut f = TableFile::new(
-                TableKind::Engagement,
-                engagement::state_labels(),
-                engagement::action_labels(),
-                cfg.hyperparameters(),
-                &m.table,
-            );
-            f.person = Some(id.clone());
-            f.episodes = m.episodes;
-            f.steps = Some(m.steps);
-            f.temperature = Some(m.temperature);
+            let f = m.table_file(id, cfg);
             save_table(&self.dir.join(person_table_name(id)), &f).map_err(|e| e.to_string())?;
             n += 1;
         }
@@ -200,10 +190,9 @@ fn load_models(learner: &mut EngagementLearner, dir: &std::path::Path) -> Result
                 file.person
             )));
         }
-        let temperature = file.temperature.unwrap_or(learner.config().initial_temperature);
-        let model = PersonModel { table, temperature, episodes: file.episodes, steps: file.steps.unwrap_or(0) };
+        let model = PersonModel::from_table_file(&file, table, learner.config());
+        ros_info!("loaded the table of {id} ({} episodes, temperature {:.3})", model.episodes, model.temperature);
         learner.insert_model(&id, model)?;
-        ros_info!("loaded the table of {id} ({} episodes, temperature {temperature:.3})", file.episodes);
     }
     Ok(())
 }

@@ -1,0 +1,208 @@
+//! Pat-to-action latency of miro_bridge + engagement_learner on a live ROS graph (used by
+//! scripts/bench-ros.sh; run it against nodes already started in namespace `--ns`).
+//!
+//! It keeps an episode under way by publishing `<ns>/person` at 5 Hz, then, `--pats` times:
+//! publishes a head-pat bitmask (0x0010) on `<ns>/sensors/touch_head` (std_msgs/UInt16), holds it
+//! `--hold-ms`, releases it (0) and waits `--gap-ms` (longer than the bridge's `~touch/debounce`).
+//! Per pat it measures, from just before the pat is published (monotonic clock of this process):
+//!
+//! - **action**: until the next `<ns>/engagement/action` (EngagementAction, seq above the last)
+//!   arrives here: bridge decodes the touch, learner rewards the step and chooses the next action.
+//! - **bridge**: until the first `<ns>/motion_state` that carries that action's seq arrives: the
+//!   bridge publishes it in the control tick (50 Hz) in which it starts the new behaviour, right
+//!   after that tick's `control/cmd_vel` frame, so it marks the action's first command leaving it.
+//!
+//! Usage: bench_ros [--ns /lat] [--pats 1000] [--hold-ms 20] [--gap-ms 40] [--person alice]
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::{Duration, Instant};
+
+use miro_rl_nodes::msgs::{miro_rl_msgs, std_msgs};
+
+struct Opts {
+    ns: String,
+    pats: usize,
+    hold: Duration,
+    gap: Duration,
+    person: String,
+}
+
+fn opts() -> Result<Opts, String> {
+    let mut o = Opts {
+        ns: "/lat".into(),
+        pats: 1000,
+        hold: Duration::from_millis(20),
+        gap: Duration::from_millis(40),
+        person: "alice".into(),
+    };
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.contains(":=")).collect();
+    let mut it = args.iter();
+    while let Some(k) = it.next() {
+        let v = it.next().ok_or_else(|| format!("{k} needs a value"))?;
+        let ms = || v.parse::<u64>().map(Duration::from_millis).map_err(|e| format!("{k} {v}: {e}"));
+        match k.as_str() {
+            "--ns" => o.ns = v.trim_end_matches('/').to_string(),
+            "--pats" => o.pats = v.parse().map_err(|e| format!("--pats {v}: {e}"))?,
+            "--hold-ms" => o.hold = ms()?,
+            "--gap-ms" => o.gap = ms()?,
+            "--person" => o.person = v.clone(),
+            _ => return Err(format!("unknown option {k}")),
+        }
+    }
+    Ok(o)
+}
+
+enum Seen {
+    Action(u64, Instant),
+    Motion(u64, Instant),
+}
+
+/// An action event, or (a bridge report, recorded against its pat) nothing.
+fn take(ev: Seen, pat_of: &mut HashMap<u64, Instant>, bridge_ms: &mut Vec<f64>) -> Option<(u64, Instant)> {
+    match ev {
+        Seen::Action(seq, t) => Some((seq, t)),
+        Seen::Motion(seq, t) => {
+            if let Some(t0) = pat_of.remove(&seq) {
+                bridge_ms.push((t - t0).as_secs_f64() * 1e3);
+            }
+            None
+        }
+    }
+}
+
+/// Nearest-rank percentile of sorted milliseconds.
+fn pct(sorted: &[f64], p: f64) -> f64 {
+    let rank = ((p / 100.0) * sorted.len() as f64).ceil().max(1.0) as usize;
+    sorted[rank.min(sorted.len()) - 1]
+}
+
+fn report(name: &str, mut ms: Vec<f64>) {
+    if ms.is_empty() {
+        println!("{name}: n=0");
+        return;
+    }
+    ms.sort_by(|a, b| a.total_cmp(b));
+    let mean = ms.iter().sum::<f64>() / ms.len() as f64;
+    println!(
+        "{name}: n={} p50={:.3} p99={:.3} max={:.3} mean={:.3} ms",
+        ms.len(),
+        pct(&ms, 50.0),
+        pct(&ms, 99.0),
+        ms[ms.len() - 1],
+        mean
+    );
+}
+
+fn main() {
+    let o = opts().unwrap_or_else(|e| {
+        eprintln!("bench_ros: {e}");
+        std::process::exit(2);
+    });
+    if let Err(e) = rosrust::try_init("bench_ros") {
+        eprintln!("bench_ros: cannot reach the ROS master: {e}");
+        std::process::exit(1);
+    }
+    let (tx, rx) = mpsc::channel::<Seen>();
+    let t = tx.clone();
+    let _actions =
+        rosrust::subscribe(&format!("{}/engagement/action", o.ns), 100, move |m: miro_rl_msgs::EngagementAction| {
+            let _ = t.send(Seen::Action(m.seq, Instant::now()));
+        })
+        .expect("subscribe engagement/action");
+    let last_motion = AtomicU64::new(u64::MAX);
+    let _motion = rosrust::subscribe(&format!("{}/motion_state", o.ns), 100, move |m: miro_rl_msgs::MotionState| {
+        let now = Instant::now();
+        if last_motion.swap(m.action_seq, Ordering::SeqCst) != m.action_seq {
+            let _ = tx.send(Seen::Motion(m.action_seq, now));
+        }
+    })
+    .expect("subscribe motion_state");
+    let head = rosrust::publish::<std_msgs::UInt16>(&format!("{}/sensors/touch_head", o.ns), 100).expect("advertise");
+    let person = rosrust::publish::<miro_rl_msgs::Person>(&format!("{}/person", o.ns), 10).expect("advertise");
+    let running = Arc::new(AtomicBool::new(true));
+    let r = running.clone();
+    let id = o.person.clone();
+    let feeder = std::thread::spawn(move || {
+        while r.load(Ordering::SeqCst) {
+            let _ = person.send(miro_rl_msgs::Person { id: id.clone(), confidence: 0.9, ..Default::default() });
+            std::thread::sleep(Duration::from_millis(200));
+        }
+    });
+
+    // The episode is under way once the first action arrives.
+    let start = Instant::now();
+    let mut last_seq = loop {
+        match rx.recv_timeout(Duration::from_secs(1)) {
+            Ok(Seen::Action(seq, _)) => break seq,
+            Ok(Seen::Motion(..)) => {}
+            Err(_) if start.elapsed() > Duration::from_secs(30) => {
+                eprintln!("bench_ros: no engagement action within 30 s: are the learner and bridge up in {}?", o.ns);
+                std::process::exit(1);
+            }
+            Err(_) => {}
+        }
+    };
+    if head.wait_for_subscribers(Some(Duration::from_secs(10))).is_err() || head.subscriber_count() == 0 {
+        eprintln!("bench_ros: miro_bridge does not subscribe to {}/sensors/touch_head", o.ns);
+        std::process::exit(1);
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    while rx.try_recv().is_ok() {}
+
+    let mut action_ms = Vec::with_capacity(o.pats);
+    let mut bridge_ms = Vec::with_capacity(o.pats);
+    let mut pat_of: HashMap<u64, Instant> = HashMap::new();
+    let mut lost = 0usize;
+    let begun = Instant::now();
+    for _ in 0..o.pats {
+        let t0 = Instant::now();
+        let _ = head.send(std_msgs::UInt16 { data: 0x0010 });
+        let deadline = t0 + Duration::from_millis(500);
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match rx.recv_timeout(left) {
+                Ok(ev) => {
+                    if let Some((seq, t)) = take(ev, &mut pat_of, &mut bridge_ms) {
+                        if seq > last_seq {
+                            last_seq = seq;
+                            action_ms.push((t - t0).as_secs_f64() * 1e3);
+                            pat_of.insert(seq, t0);
+                            break;
+                        }
+                    }
+                }
+                Err(_) => {
+                    lost += 1;
+                    break;
+                }
+            }
+        }
+        // Hold, release, wait out the debounce; keep taking bridge reports meanwhile.
+        let mut pump = |until: Instant| {
+            while let Ok(ev) = rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
+                let _ = take(ev, &mut pat_of, &mut bridge_ms);
+            }
+        };
+        pump(t0 + o.hold);
+        let _ = head.send(std_msgs::UInt16 { data: 0 });
+        pump(Instant::now() + o.gap);
+    }
+    let end = Instant::now() + Duration::from_millis(200);
+    while let Ok(ev) = rx.recv_timeout(end.saturating_duration_since(Instant::now())) {
+        let _ = take(ev, &mut pat_of, &mut bridge_ms);
+    }
+    running.store(false, Ordering::SeqCst);
+    let _ = feeder.join();
+    println!(
+        "pats={} lost={lost} bridge_unmatched={} duration={:.1}s hold={}ms gap={}ms",
+        o.pats,
+        pat_of.len(),
+        begun.elapsed().as_secs_f64(),
+        o.hold.as_millis(),
+        o.gap.as_millis()
+    );
+    report("pat->engagement/action", action_ms);
+    report("pat->bridge motion_state(action_seq)", bridge_ms);
+}
