@@ -326,7 +326,7 @@ mod tests {
     use super::*;
     use crate::touch::{TouchConfig, TouchDecoder, TouchEvent};
     use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
 
     #[test]
     fn battery_drains_moving_and_charges_docked() {
@@ -347,7 +347,7 @@ mod tests {
             t += 0.02;
         }
         assert!(body.charge > 0.99);
-        let v = body.voltage(&mut ChaCha8Rng::seed_from_u64(0));
+        let v = body.voltage(&mut Xoshiro256PlusPlus::seed_from_u64(0));
         assert!((v - 5.4).abs() < 0.02);
     }
 
@@ -369,7 +369,7 @@ mod tests {
         )
         .unwrap();
         let mut users = Users::new(vec![persona], UserSchedule::default());
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut dec = TouchDecoder::new(TouchConfig::default());
         let mut events = vec![];
         let mut t = 0.0;
@@ -399,7 +399,7 @@ mod tests {
         )
         .unwrap();
         let mut users = Users::new(vec![persona], UserSchedule::default());
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut dec = TouchDecoder::new(TouchConfig::default());
         let (mut events, mut seq, mut t) = (vec![], 0, 0.0);
         while t < 12.0 {

@@ -12,7 +12,7 @@ use miro_rl_core::engagement::EngagementConfig;
 use miro_rl_core::persona::{self, Persona};
 use miro_rl_core::policy::softmax_into;
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 const RUNS: usize = 20;
 
@@ -46,7 +46,7 @@ fn main() {
     let cfg = EnergyConfig::default();
     // A training takes about a millisecond: many runs cost little and steady the figure.
     let (median, min, updates) = measure(10 * RUNS, || {
-        let t = energy::train(&cfg, &mut ChaCha8Rng::seed_from_u64(0));
+        let t = energy::train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(0));
         t.episodes.iter().map(|e| u64::from(e.steps)).sum()
     });
     println!(
@@ -80,7 +80,7 @@ fn main() {
     let persona: Persona = miro_rl_store::load_config(&persona_path).expect("the shipped persona loads");
     let ecfg = EngagementConfig::default();
     let (median, min, steps) = measure(RUNS, || {
-        let (_, records) = persona::simulate(&ecfg, &persona, 20, &mut ChaCha8Rng::seed_from_u64(0));
+        let (_, records) = persona::simulate(&ecfg, &persona, 20, &mut Xoshiro256PlusPlus::seed_from_u64(0));
         records.iter().map(|r| u64::from(r.steps)).sum()
     });
     println!(

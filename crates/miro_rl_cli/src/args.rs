@@ -41,7 +41,7 @@ pub struct RawTrainEnergy {
     /// Energy config file (top-level key `energy:`); default: the built-in paper defaults.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Seed of the random number generator (ChaCha8).
+    /// Seed of the random number generator (Xoshiro256++).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Save the learned table to this file (YAML).
@@ -86,7 +86,7 @@ pub struct RawSimulateEngagement {
     #[arg(long, value_name = "N", default_value_t = 20,
           value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     pub episodes: u32,
-    /// Seed of the random number generator (ChaCha8).
+    /// Seed of the random number generator (Xoshiro256++).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Save the persona's learned table to this file (YAML).

@@ -565,7 +565,7 @@ pub fn decide(table: &QTable, map: &VoltageMap, voltage: f64, mode: Mode) -> Dec
 mod tests {
     use super::*;
     use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
 
     #[test]
     fn voltage_map_levels_and_boundaries() {
@@ -583,7 +583,7 @@ mod tests {
     fn environment_follows_the_paper() {
         let p = EnvironmentParams { drain_probability: 1.0, ..Default::default() };
         let mut env = EnergyEnv::new(p);
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
         assert_eq!(env.state(), state_index(Mode::Playing, 6));
         let t = env.step(EnergyAction::Play, &mut rng);
         assert_eq!((t.reward, t.terminal, env.level), (100.0, false, 5));
@@ -600,22 +600,22 @@ mod tests {
     #[test]
     fn same_seed_same_table_bit_for_bit() {
         let cfg = EnergyConfig::default();
-        let a = train(&cfg, &mut ChaCha8Rng::seed_from_u64(42)).table;
-        let b = train(&cfg, &mut ChaCha8Rng::seed_from_u64(42)).table;
-        let c = train(&cfg, &mut ChaCha8Rng::seed_from_u64(43)).table;
+        let a = train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(42)).table;
+        let b = train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(42)).table;
+        let c = train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(43)).table;
         let bits = |q: &QTable| q.rows().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&a), bits(&b));
         assert_ne!(bits(&a), bits(&c));
     }
 
-    type Trainer = fn(&mut QTable, &EnergyConfig, &mut ChaCha8Rng, &mut dyn FnMut(EpisodeStats)) -> f64;
+    type Trainer = fn(&mut QTable, &EnergyConfig, &mut Xoshiro256PlusPlus, &mut dyn FnMut(EpisodeStats)) -> f64;
 
     /// Everything a training produces as bits: the table, the episodes (steps, total reward,
     /// depleted, epsilon), the final epsilon, and the generator's next draw.
     type RunBits = (Vec<u64>, Vec<(u32, u64, bool, u64)>, u64, u64);
 
     fn run_bits(cfg: &EnergyConfig, seed: u64, trainer: Trainer) -> RunBits {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut table = QTable::new(2 * LEVELS, 2);
         let mut episodes = Vec::new();
         let eps = trainer(&mut table, cfg, &mut rng, &mut |e| {
@@ -667,7 +667,7 @@ mod tests {
             let p = k as f64 * scale;
             ps.extend([p, f64::from_bits(p.to_bits() - 1), f64::from_bits(p.to_bits() + 1)]);
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
         let mut ks: Vec<u64> = (0..10_000).map(|_| rng.gen::<u64>() >> 11).collect();
         ks.extend([0, 1, 2, 12344, 12345, 12346, (1 << 52) + 6, (1 << 52) + 7, (1 << 52) + 8, (1 << 53) - 1]);
         for p in ps {
@@ -857,7 +857,7 @@ impl LevelTracker {
 mod online_tests {
     use super::*;
     use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
 
     #[test]
     fn level_tracker_has_hysteresis() {
@@ -874,7 +874,7 @@ mod online_tests {
     #[test]
     fn online_learning_updates_from_observed_steps() {
         let cfg = EnergyConfig::default();
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
         let mut o = OnlineEnergy::new(QTable::new(2 * LEVELS, 2), cfg, 0.0, true, 0);
         let d = o.observe(Mode::Playing, 2, 4.5, &mut rng);
         assert_eq!(d.action, EnergyAction::Play);

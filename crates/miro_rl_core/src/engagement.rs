@@ -639,7 +639,7 @@ impl EngagementLearner {
 mod tests {
     use super::*;
     use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
 
     fn learner(policy: UnknownPerson) -> EngagementLearner {
         EngagementLearner::new(EngagementConfig {
@@ -659,7 +659,7 @@ mod tests {
     #[test]
     fn episode_flow_and_head_pat_update() {
         let mut l = learner(UnknownPerson::Ignore);
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         let mut out = vec![];
         l.handle(Input::PersonSeen("alice".into()), 0.0, &mut rng, &mut out);
         assert_eq!(out[0], Event::EpisodeStarted { person: "alice".into() });
@@ -682,7 +682,7 @@ mod tests {
     #[test]
     fn unrewarded_step_times_out_with_zero() {
         let mut l = learner(UnknownPerson::Ignore);
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
         let mut out = vec![];
         l.handle(Input::PersonSeen("bob".into()), 0.0, &mut rng, &mut out);
         let deadline = l.deadline().unwrap();
@@ -702,7 +702,7 @@ mod tests {
     #[test]
     fn body_pat_discounts_temperature_and_end_signal_ends() {
         let mut l = learner(UnknownPerson::Ignore);
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
         let mut out = vec![];
         l.handle(Input::BodyPat, 0.0, &mut rng, &mut out);
         assert!(out.is_empty(), "no episode, nothing to discount");
@@ -730,7 +730,7 @@ mod tests {
     fn unknown_faces_never_touch_known_tables() {
         for policy in [UnknownPerson::Guest, UnknownPerson::Ignore, UnknownPerson::Register] {
             let mut l = learner(policy);
-            let mut rng = ChaCha8Rng::seed_from_u64(4);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
             let mut out = vec![];
             l.handle(Input::PersonSeen("stranger".into()), 0.0, &mut rng, &mut out);
             for t in 1..50 {
@@ -757,7 +757,7 @@ mod tests {
     #[test]
     fn bad_ids_are_refused() {
         let mut l = learner(UnknownPerson::Register);
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
         let mut out = vec![];
         for id in ["", "../etc", "a b", "_guest", ".hidden", &"x".repeat(65)] {
             l.handle(Input::PersonSeen(id.to_string()), 0.0, &mut rng, &mut out);
@@ -769,7 +769,7 @@ mod tests {
     #[test]
     fn pause_stops_actions_and_learning() {
         let mut l = learner(UnknownPerson::Ignore);
-        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(6);
         let mut out = vec![];
         l.handle(Input::PersonSeen("alice".into()), 0.0, &mut rng, &mut out);
         out.clear();
@@ -788,7 +788,7 @@ mod tests {
     #[test]
     fn frozen_exploits_and_learns_nothing() {
         let mut l = learner(UnknownPerson::Ignore);
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let mut m = PersonModel::new(l.config());
         m.table.set(MotionState::Inactive as usize, EngageAction::DetectFace as usize, 1.0);
         l.insert_model("alice", m.clone()).unwrap();

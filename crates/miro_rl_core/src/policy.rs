@@ -107,7 +107,7 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
     use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
 
     fn log_sum_exp(q: &[f64], tau: f64) -> f64 {
         let max = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -146,7 +146,7 @@ mod tests {
 
     #[test]
     fn sampling_matches_probabilities() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let p = [0.2, 0.5, 0.3];
         let mut counts = [0usize; 3];
         let n = 100_000;
@@ -164,7 +164,7 @@ mod tests {
 
     #[test]
     fn epsilon_greedy_explores_at_its_rate() {
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
         let mut eg = EpsilonGreedy { epsilon: 0.3, decay: 0.5 };
         let q = [0.0, 1.0];
         let n = 100_000;

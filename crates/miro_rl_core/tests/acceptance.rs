@@ -7,7 +7,7 @@ use miro_rl_core::engagement::{EngageAction, EngagementFile, MotionState};
 use miro_rl_core::persona::{simulate, Persona};
 use miro_rl_core::QTable;
 use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 const ENERGY: &str = include_str!("../../../config/energy.yaml");
 const ENGAGEMENT: &str = include_str!("../../../config/engagement.yaml");
@@ -30,7 +30,7 @@ fn threshold_inverts_between_levels_2_and_1_for_95_percent_of_1000_seeds() {
     let mut hits = 0;
     let mut counts = [0u32; 8];
     for seed in 0..seeds {
-        let t = energy::train(&cfg, &mut ChaCha8Rng::seed_from_u64(seed)).table;
+        let t = energy::train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed)).table;
         let (play, dock) = energy::playing_q(&t);
         let inverted = dock[1] > play[1] && (2..energy::LEVELS).all(|l| play[l] > dock[l]);
         hits += inverted as u32;
@@ -60,7 +60,7 @@ fn value_iteration(next: &Mdp, gamma: f64) -> Vec<Vec<f64>> {
 }
 
 fn q_learn(next: &Mdp, gamma: f64, steps: usize, alpha: impl Fn(u64) -> f64, seed: u64) -> QTable {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut q = QTable::new(next.len(), next[0].len());
     let mut visits = vec![0u64; next.len() * next[0].len()];
     let mut s = 0;
@@ -139,11 +139,12 @@ fn personas() -> Vec<Persona> {
 #[test]
 fn engagement_learns_each_personas_preferences() {
     let cfg = from_yaml::<EngagementFile>(ENGAGEMENT, "").unwrap().engagement;
-    let seeds = 100u64;
+    let seeds = 1000u64;
     for persona in personas() {
         let mut ok = 0;
         for seed in 0..seeds {
-            let (_, records) = simulate(&cfg, &persona, ENGAGEMENT_EPISODES, &mut ChaCha8Rng::seed_from_u64(seed));
+            let (_, records) =
+                simulate(&cfg, &persona, ENGAGEMENT_EPISODES, &mut Xoshiro256PlusPlus::seed_from_u64(seed));
             let last = records.last().unwrap();
             // Every state the robot acted in during the final episode, whose favourite is known.
             let all = MotionState::ALL
@@ -163,7 +164,7 @@ fn the_two_personas_end_with_different_greedy_actions() {
     let greedy: Vec<Vec<EngageAction>> = personas()
         .iter()
         .map(|p| {
-            let (learner, _) = simulate(&cfg, p, ENGAGEMENT_EPISODES, &mut ChaCha8Rng::seed_from_u64(9));
+            let (learner, _) = simulate(&cfg, p, ENGAGEMENT_EPISODES, &mut Xoshiro256PlusPlus::seed_from_u64(9));
             let m = learner.model(&p.name).unwrap();
             MotionState::ALL.iter().map(|s| EngageAction::from_index(m.table.greedy(*s as usize)).unwrap()).collect()
         })

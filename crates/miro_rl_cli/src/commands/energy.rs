@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use miro_rl_core::energy::{self, EnergyConfig, EnergyFile, Trained, LEVELS};
 use miro_rl_core::table_file::{TableFile, TableKind};
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 
 use super::{config_source, write_plot, Io};
@@ -24,7 +24,7 @@ pub fn load_config(path: Option<&Path>) -> Result<EnergyConfig> {
 
 /// One training from `seed`.
 pub fn train(cfg: &EnergyConfig, seed: u64) -> Trained {
-    energy::train(cfg, &mut ChaCha8Rng::seed_from_u64(seed))
+    energy::train(cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed))
 }
 
 /// Which action the playing state prefers at a level.

@@ -9,7 +9,7 @@ use miro_rl_core::engagement::{
 use miro_rl_core::persona::{self, EpisodeRecord, Persona};
 use miro_rl_core::table_file::TableFile;
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 
 use super::{config_source, write_plot, Io, Ordered};
@@ -292,7 +292,7 @@ pub fn table_file(cfg: &EngagementConfig, persona: &Persona, seed: u64, m: &Pers
 pub fn run(args: &SimulateEngagement, io: &mut Io<'_>) -> Result<()> {
     let persona: Persona = miro_rl_store::load_config(&args.persona)?;
     let cfg = load_config(args.config.as_deref())?;
-    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
     let (learner, records) = persona::simulate(&cfg, &persona, args.episodes, &mut rng);
     let model = learner
         .model(&persona.name)

@@ -15,7 +15,7 @@ use miro_rl_core::table_file::{TableFile, TableKind};
 use miro_rl_nodes::common::{self, latched, param, trigger, SaveTimer, StartError};
 use miro_rl_nodes::msgs::{miro_rl_msgs, std_msgs, std_srvs};
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use rosrust::{ros_info, ros_warn, ros_warn_throttle};
 
 struct Learner {
@@ -27,7 +27,7 @@ struct Learner {
     path: PathBuf,
     seed: u64,
     epsilon: f64,
-    rng: ChaCha8Rng,
+    rng: Xoshiro256PlusPlus,
     learn_online: bool,
     frozen: bool,
     dirty: bool,
@@ -36,7 +36,7 @@ struct Learner {
 }
 
 fn train(cfg: &EnergyConfig, seed: u64) -> (OnlineEnergy, f64) {
-    let trained = energy::train(cfg, &mut ChaCha8Rng::seed_from_u64(seed));
+    let trained = energy::train(cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed));
     let episodes = trained.episodes.len() as u64;
     (OnlineEnergy::new(trained.table, cfg.clone(), 0.0, false, episodes), trained.final_epsilon)
 }
@@ -238,7 +238,7 @@ fn main() {
             path,
             seed,
             epsilon,
-            rng: ChaCha8Rng::seed_from_u64(seed.wrapping_add(1)),
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_add(1)),
             learn_online,
             frozen: false,
             dirty: true,

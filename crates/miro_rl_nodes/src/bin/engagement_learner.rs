@@ -20,12 +20,12 @@ use miro_rl_nodes::common::{self, latched, param, trigger, Clock, SaveTimer, Sta
 use miro_rl_nodes::msgs::{miro_rl_msgs, std_srvs};
 use miro_rl_store::{load_table, person_table_name, person_tables, save_table};
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use rosrust::{ros_info, ros_warn, ros_warn_throttle};
 
 struct Node {
     learner: EngagementLearner,
-    rng: ChaCha8Rng,
+    rng: Xoshiro256PlusPlus,
     clock: Clock,
     dir: PathBuf,
     seen: BTreeMap<String, f64>,
@@ -210,7 +210,7 @@ fn main() {
         load_models(&mut learner, &dir)?;
         let node = Arc::new(Mutex::new(Node {
             learner,
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             clock: Clock::start(),
             dir,
             seen: BTreeMap::new(),

@@ -19,7 +19,7 @@ use miro_rl_core::persona::Persona;
 use miro_rl_nodes::common::{self, latched, param, Clock, StartError};
 use miro_rl_nodes::msgs::{geometry_msgs, miro2_msg, miro_rl_msgs, nav_msgs, sensor_msgs, std_msgs};
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use rosrust::{ros_info, ros_warn_throttle};
 
 const FLAG_SIMULATOR: u32 = 1 << 15;
@@ -30,7 +30,7 @@ struct Mock {
     clock: Clock,
     body: Body,
     users: Users,
-    rng: ChaCha8Rng,
+    rng: Xoshiro256PlusPlus,
     joints: [f64; 4],
     rejected: u64,
 }
@@ -82,7 +82,7 @@ fn main() {
             clock: Clock::start(),
             body: Body::new(battery, dock, start),
             users: Users::new(personas, schedule),
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             joints: JOINT_DEFAULT,
             rejected: 0,
         }));
