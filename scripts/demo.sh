@@ -3,7 +3,8 @@
 # against the mock robot (battery 600x faster than real time, two scripted users), and shows
 # what it learns, live. Ctrl-C stops everything cleanly (tables are saved on the way out).
 #
-#   scripts/demo.sh [seconds]     (default: run until Ctrl-C)
+#   scripts/demo.sh [seconds [roslaunch args...]]     (seconds 0 or none: run until Ctrl-C)
+#   e.g. scripts/demo.sh 0 engagement_config:=$PWD/tests/engagement_fast.yaml   (learns faster)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 bash "$here/install-deps.sh"
@@ -28,7 +29,8 @@ if ! rosnode list >/dev/null 2>&1; then
   pids+=($!)
   for _ in $(seq 50); do rosnode list >/dev/null 2>&1 && break; sleep 0.2; done
 fi
-roslaunch miro_rl mock.launch robot:="$robot" battery_time_scale:=600 output:=log &
+echo "demo: roslaunch output goes to $ROS_HOME/roslaunch.out"
+roslaunch miro_rl mock.launch robot:="$robot" battery_time_scale:=600 output:=log "${@:2}" >"$ROS_HOME/roslaunch.out" 2>&1 &
 pids=($! "${pids[@]}")
 "$MIRO_RL_ROOT/scripts/monitor.py" "$robot" &
 pids=($! "${pids[@]}")
