@@ -181,8 +181,8 @@ sort -s -k1,1 "$WORK/results"
 echo
 sed 's/^/latency: /' "$WORK/latency"
 echo "latency: action = pat published on /lat/sensors/touch_head -> next /lat/engagement/action received"
-echo "latency: bridge = same pat -> first /lat/motion_state with that action's seq (sent in the bridge's"
-echo "latency:          50 Hz control tick that starts the behaviour, right after its control/cmd_vel frame)"
+echo "latency: bridge = same pat -> first /lat/motion_state with that action's seq (sent by the bridge"
+echo "latency:          right after the action's first control/cmd_vel frame)"
 echo "latency: miro_bridge ~touch/debounce = ${DEBOUNCE} s for this run (config/bridge.yaml: 0.25 s); pat held ${HOLD_MS} ms, released ${GAP_MS} ms"
 echo
 max_hwm="$(sort -k4,4 -g "$WORK/results" | tail -1)"

@@ -9,8 +9,9 @@
 //! - **action**: until the next `<ns>/engagement/action` (EngagementAction, seq above the last)
 //!   arrives here: bridge decodes the touch, learner rewards the step and chooses the next action.
 //! - **bridge**: until the first `<ns>/motion_state` that carries that action's seq arrives: the
-//!   bridge publishes it in the control tick (50 Hz) in which it starts the new behaviour, right
-//!   after that tick's `control/cmd_vel` frame, so it marks the action's first command leaving it.
+//!   bridge publishes it when it starts the new behaviour (at once, on receiving the action),
+//!   right after the behaviour's first `control/cmd_vel` frame, so it marks the action's first
+//!   command leaving the bridge.
 //!
 //! Usage: bench_ros [--ns /lat] [--pats 1000] [--hold-ms 20] [--gap-ms 40] [--person alice]
 
@@ -60,14 +61,38 @@ enum Seen {
 }
 
 /// An action event, or (a bridge report, recorded against its pat) nothing.
-fn take(ev: Seen, pat_of: &mut HashMap<u64, Instant>, bridge_ms: &mut Vec<f64>) -> Option<(u64, Instant)> {
-    match ev {
-        Seen::Action(seq, t) => Some((seq, t)),
-        Seen::Motion(seq, t) => {
-            if let Some(t0) = pat_of.remove(&seq) {
-                bridge_ms.push((t - t0).as_secs_f64() * 1e3);
+/// Pairs each pat with the bridge's first report of the action it caused. The report can come
+/// before the action itself reaches this process (they travel on different connections).
+#[derive(Default)]
+struct Pairing {
+    pat_of: HashMap<u64, Instant>,
+    early: HashMap<u64, Instant>,
+    bridge_ms: Vec<f64>,
+}
+
+impl Pairing {
+    fn pat(&mut self, seq: u64, t0: Instant) {
+        match self.early.remove(&seq) {
+            Some(t) => self.bridge_ms.push((t - t0).as_secs_f64() * 1e3),
+            None => {
+                self.pat_of.insert(seq, t0);
             }
-            None
+        }
+    }
+
+    /// An action event, returned; a motion report, paired or kept.
+    fn take(&mut self, ev: Seen) -> Option<(u64, Instant)> {
+        match ev {
+            Seen::Action(seq, t) => Some((seq, t)),
+            Seen::Motion(seq, t) => {
+                match self.pat_of.remove(&seq) {
+                    Some(t0) => self.bridge_ms.push((t - t0).as_secs_f64() * 1e3),
+                    None => {
+                        self.early.insert(seq, t);
+                    }
+                }
+                None
+            }
         }
     }
 }
@@ -152,8 +177,7 @@ fn main() {
     while rx.try_recv().is_ok() {}
 
     let mut action_ms = Vec::with_capacity(o.pats);
-    let mut bridge_ms = Vec::with_capacity(o.pats);
-    let mut pat_of: HashMap<u64, Instant> = HashMap::new();
+    let mut pairing = Pairing::default();
     let mut lost = 0usize;
     let begun = Instant::now();
     for _ in 0..o.pats {
@@ -164,11 +188,11 @@ fn main() {
             let left = deadline.saturating_duration_since(Instant::now());
             match rx.recv_timeout(left) {
                 Ok(ev) => {
-                    if let Some((seq, t)) = take(ev, &mut pat_of, &mut bridge_ms) {
+                    if let Some((seq, t)) = pairing.take(ev) {
                         if seq > last_seq {
                             last_seq = seq;
                             action_ms.push((t - t0).as_secs_f64() * 1e3);
-                            pat_of.insert(seq, t0);
+                            pairing.pat(seq, t0);
                             break;
                         }
                     }
@@ -182,7 +206,7 @@ fn main() {
         // Hold, release, wait out the debounce; keep taking bridge reports meanwhile.
         let mut pump = |until: Instant| {
             while let Ok(ev) = rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
-                let _ = take(ev, &mut pat_of, &mut bridge_ms);
+                let _ = pairing.take(ev);
             }
         };
         pump(t0 + o.hold);
@@ -191,18 +215,18 @@ fn main() {
     }
     let end = Instant::now() + Duration::from_millis(200);
     while let Ok(ev) = rx.recv_timeout(end.saturating_duration_since(Instant::now())) {
-        let _ = take(ev, &mut pat_of, &mut bridge_ms);
+        let _ = pairing.take(ev);
     }
     running.store(false, Ordering::SeqCst);
     let _ = feeder.join();
     println!(
         "pats={} lost={lost} bridge_unmatched={} duration={:.1}s hold={}ms gap={}ms",
         o.pats,
-        pat_of.len(),
+        pairing.pat_of.len(),
         begun.elapsed().as_secs_f64(),
         o.hold.as_millis(),
         o.gap.as_millis()
     );
     report("pat->engagement/action", action_ms);
-    report("pat->bridge motion_state(action_seq)", bridge_ms);
+    report("pat->bridge motion_state(action_seq)", pairing.bridge_ms);
 }

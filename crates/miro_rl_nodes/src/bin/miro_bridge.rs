@@ -10,7 +10,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use miro_e::behaviour::{command, Behaviour, DockConfig, Pose};
+use miro_e::behaviour::{command, Behaviour, Command, DockConfig, Pose};
 use miro_e::limits::{check_voltage, JOINT_NAMES};
 use miro_e::touch::{TouchConfig, TouchDecoder, TouchEvent};
 use miro_rl_core::engagement::{EngageAction, MotionState};
@@ -33,6 +33,34 @@ struct Bridge {
     voltage_pub: rosrust::Publisher<std_msgs::Float32>,
     touch_pub: rosrust::Publisher<miro_rl_msgs::TouchEvent>,
     motion_pub: rosrust::Publisher<miro_rl_msgs::MotionState>,
+    control: Control,
+}
+
+/// MiRo-E's control topics.
+struct Control {
+    cmd_vel: rosrust::Publisher<geometry_msgs::TwistStamped>,
+    joints: rosrust::Publisher<sensor_msgs::JointState>,
+    cosmetic: rosrust::Publisher<std_msgs::Float32MultiArray>,
+    illum: rosrust::Publisher<std_msgs::UInt32MultiArray>,
+}
+
+impl Control {
+    fn send(&self, c: &Command) {
+        let mut twist = geometry_msgs::TwistStamped::default();
+        twist.twist.linear.x = c.linear;
+        twist.twist.angular.z = c.angular;
+        let _ = self.cmd_vel.send(twist);
+        let _ = self.joints.send(sensor_msgs::JointState {
+            name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+            position: c.joints.to_vec(),
+            ..Default::default()
+        });
+        let _ = self.cosmetic.send(std_msgs::Float32MultiArray {
+            data: c.cosmetic.iter().map(|x| *x as f32).collect(),
+            ..Default::default()
+        });
+        let _ = self.illum.send(std_msgs::UInt32MultiArray { data: c.illum.to_vec(), ..Default::default() });
+    }
 }
 
 impl Bridge {
@@ -70,6 +98,30 @@ impl Bridge {
                 EngageAction::DetectFace => Behaviour::DetectFace,
             },
             _ => Behaviour::Play,
+        }
+    }
+
+    /// One control frame: picks the behaviour, (re)starts it when it changed or a new action
+    /// came, sends its command, and reports the motion state when it changed or `report` asks.
+    /// Runs on the control tick, and at once when a new decision or action arrives, so the
+    /// robot starts an action without waiting for the next tick.
+    fn frame(&mut self, now: f64, report: bool) {
+        let behaviour = self.choose(now);
+        // A new action restarts its behaviour even when it is the same one again.
+        let new_action = self.action.is_some_and(|(_, _, since)| since > self.behaviour_since);
+        let changed = behaviour != self.behaviour || (new_action && is_engagement(behaviour));
+        if changed {
+            self.behaviour = behaviour;
+            self.behaviour_since = now;
+            if let Some((_, a, _)) = self.action {
+                if is_engagement(behaviour) {
+                    self.motion = a.motion();
+                }
+            }
+        }
+        self.control.send(&command(behaviour, now - self.behaviour_since, &self.pose.unwrap_or_default(), &self.dock));
+        if changed || report {
+            let _ = self.motion_pub.send(self.motion_state());
         }
     }
 
@@ -121,11 +173,13 @@ fn main() {
             voltage_pub: rosrust::publish("battery_voltage", 10)?,
             touch_pub: rosrust::publish("touch", 50)?,
             motion_pub: rosrust::publish("motion_state", 10)?,
+            control: Control {
+                cmd_vel: rosrust::publish(&format!("{base}/control/cmd_vel"), 5)?,
+                joints: rosrust::publish(&format!("{base}/control/kinematic_joints"), 5)?,
+                cosmetic: rosrust::publish(&format!("{base}/control/cosmetic_joints"), 5)?,
+                illum: rosrust::publish(&format!("{base}/control/illum"), 5)?,
+            },
         }));
-        let cmd_vel = rosrust::publish::<geometry_msgs::TwistStamped>(&format!("{base}/control/cmd_vel"), 5)?;
-        let joints = rosrust::publish::<sensor_msgs::JointState>(&format!("{base}/control/kinematic_joints"), 5)?;
-        let cosmetic = rosrust::publish::<std_msgs::Float32MultiArray>(&format!("{base}/control/cosmetic_joints"), 5)?;
-        let illum = rosrust::publish::<std_msgs::UInt32MultiArray>(&format!("{base}/control/illum"), 5)?;
 
         let b = bridge.clone();
         let _battery =
@@ -167,7 +221,11 @@ fn main() {
         let _decision = rosrust::subscribe("energy/decision", 10, move |m: miro_rl_msgs::EnergyDecision| {
             let mut b = b.lock().unwrap();
             match m.action.as_str() {
-                "go_to_dock" | "play" => b.go_to_dock = m.action == "go_to_dock",
+                "go_to_dock" | "play" => {
+                    b.go_to_dock = m.action == "go_to_dock";
+                    let now = b.clock.now();
+                    b.frame(now, false);
+                }
                 other => {
                     ros_warn!("ignoring energy decision {other:?}");
                 }
@@ -187,6 +245,7 @@ fn main() {
             let mut b = b.lock().unwrap();
             let now = b.clock.now();
             b.action = Some((m.seq, a, now));
+            b.frame(now, false);
         })?;
         ros_info!("bridging /{robot}: control at {control_rate} Hz");
 
@@ -200,41 +259,10 @@ fn main() {
             let now = b.clock.now();
             let ended = b.touch.poll(now);
             b.publish_touch(Ok(ended));
-            let behaviour = b.choose(now);
-            // A new action restarts its behaviour even when it is the same one again.
-            let new_action = b.action.is_some_and(|(_, _, since)| since > b.behaviour_since);
-            let changed = behaviour != b.behaviour || (new_action && is_engagement(behaviour));
-            if changed {
-                b.behaviour = behaviour;
-                b.behaviour_since = now;
-                if let Some((_, a, _)) = b.action {
-                    if is_engagement(behaviour) {
-                        b.motion = a.motion();
-                    }
-                }
-            }
-            let c = command(behaviour, now - b.behaviour_since, &b.pose.unwrap_or_default(), &b.dock);
-            let mut twist = geometry_msgs::TwistStamped::default();
-            twist.twist.linear.x = c.linear;
-            twist.twist.angular.z = c.angular;
-            let _ = cmd_vel.send(twist);
-            let _ = joints.send(sensor_msgs::JointState {
-                name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
-                position: c.joints.to_vec(),
-                ..Default::default()
-            });
-            let _ = cosmetic.send(std_msgs::Float32MultiArray {
-                data: c.cosmetic.iter().map(|x| *x as f32).collect(),
-                ..Default::default()
-            });
-            let _ = illum.send(std_msgs::UInt32MultiArray { data: c.illum.to_vec(), ..Default::default() });
-            if changed || tick % motion_every == 0 {
-                let m = b.motion_state();
-                let _ = b.motion_pub.send(m);
-            }
+            b.frame(now, tick % motion_every == 0);
         }
         // Leave the robot standing still.
-        let _ = cmd_vel.send(geometry_msgs::TwistStamped::default());
+        let _ = bridge.lock().unwrap().control.cmd_vel.send(geometry_msgs::TwistStamped::default());
         Ok(())
     });
 }
