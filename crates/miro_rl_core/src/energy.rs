@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{check_finite, check_range, join, ConfigError, Validate};
 use crate::policy::EpsilonGreedy;
 use crate::qtable::QTable;
+use crate::table_file::{TableFile, TableKind};
 
 /// Battery levels 0 (nearly empty) ..= 6 (full).
 pub const LEVELS: usize = 7;
@@ -65,6 +66,15 @@ pub fn state_labels() -> Vec<String> {
 
 pub fn action_labels() -> Vec<String> {
     EnergyAction::ALL.iter().map(|a| a.label().to_string()).collect()
+}
+
+/// The file form of an energy table, with the hyper-parameters it was learned with.
+pub fn table_file(cfg: &EnergyConfig, table: &QTable, episodes: u64, epsilon: f64, seed: u64) -> TableFile {
+    let mut f = TableFile::new(TableKind::Energy, state_labels(), action_labels(), cfg.hyperparameters(), table);
+    f.episodes = episodes;
+    f.epsilon = Some(epsilon);
+    f.seed = Some(seed);
+    f
 }
 
 /// Q-learning hyper-parameters; the defaults are the paper's.

@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use miro_rl_core::energy::{self, EnergyConfig, EnergyFile, Trained, LEVELS};
-use miro_rl_core::table_file::{TableFile, TableKind};
+use miro_rl_core::table_file::TableFile;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
@@ -255,17 +255,7 @@ impl EnergyReport {
 
     /// The table file `--out` saves.
     pub fn table_file(cfg: &EnergyConfig, seed: u64, t: &Trained) -> TableFile {
-        let mut f = TableFile::new(
-            TableKind::Energy,
-            energy::state_labels(),
-            energy::action_labels(),
-            cfg.hyperparameters(),
-            &t.table,
-        );
-        f.episodes = t.episodes.len() as u64;
-        f.epsilon = Some(t.final_epsilon);
-        f.seed = Some(seed);
-        f
+        energy::table_file(cfg, &t.table, t.episodes.len() as u64, t.final_epsilon, seed)
     }
 }
 
@@ -281,11 +271,7 @@ pub fn run(args: &TrainEnergy, io: &mut Io<'_>) -> Result<()> {
         write_plot(plot, &report.figure(), io)?;
         report.plot = Some(plot.path.clone());
     }
-    if args.json {
-        io.print_json(&report)
-    } else {
-        io.print(&report.to_text())
-    }
+    io.report(args.json, &report, EnergyReport::to_text)
 }
 
 #[cfg(test)]

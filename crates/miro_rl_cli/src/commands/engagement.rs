@@ -313,9 +313,5 @@ pub fn run(args: &SimulateEngagement, io: &mut Io<'_>) -> Result<()> {
         write_plot(plot, &report.figure(), io)?;
         report.plot = Some(plot.path.clone());
     }
-    if args.json {
-        io.print_json(&report)
-    } else {
-        io.print(&report.to_text())
-    }
+    io.report(args.json, &report, EngagementReport::to_text)
 }

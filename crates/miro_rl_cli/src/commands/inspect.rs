@@ -163,11 +163,7 @@ impl InspectReport {
 pub fn run(args: &Inspect, io: &mut Io<'_>) -> Result<()> {
     let f = read_table(&args.table)?;
     let report = InspectReport::new(&args.table, f);
-    if args.json {
-        io.print_json(&report)
-    } else {
-        io.print(&report.to_text())
-    }
+    io.report(args.json, &report, InspectReport::to_text)
 }
 
 #[cfg(test)]

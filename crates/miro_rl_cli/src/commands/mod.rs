@@ -38,6 +38,15 @@ impl Io<'_> {
         self.print(&text)
     }
 
+    /// Prints a command's report: one JSON object with `--json`, else its readable `text`.
+    pub fn report<T: Serialize>(&mut self, json: bool, value: &T, text: impl FnOnce(&T) -> String) -> Result<()> {
+        if json {
+            self.print_json(value)
+        } else {
+            self.print(&text(value))
+        }
+    }
+
     pub fn warn(&mut self, message: &str) {
         // A warning that cannot be written has nowhere else to go.
         let _ = writeln!(self.err, "miro-rl: warning: {message}");

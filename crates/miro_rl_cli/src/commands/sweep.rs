@@ -264,11 +264,7 @@ pub fn run(args: &SweepEnergy, io: &mut Io<'_>) -> Result<()> {
         return Err(CliError::failure(format!("trained {} seeds of {}", tally.trainings, args.seeds)));
     }
     let report = SweepReport::new(args, &cfg, &tally, threads, elapsed);
-    if args.json {
-        io.print_json(&report)
-    } else {
-        io.print(&report.to_text())
-    }
+    io.report(args.json, &report, SweepReport::to_text)
 }
 
 #[cfg(test)]

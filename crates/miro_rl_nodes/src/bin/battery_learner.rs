@@ -43,18 +43,7 @@ fn train(cfg: &EnergyConfig, seed: u64) -> (OnlineEnergy, f64) {
 
 impl Learner {
     fn table_file(&self) -> TableFile {
-        let cfg = self.online.config();
-        let mut f = TableFile::new(
-            TableKind::Energy,
-            energy::state_labels(),
-            energy::action_labels(),
-            cfg.hyperparameters(),
-            &self.online.table,
-        );
-        f.episodes = self.online.episodes;
-        f.epsilon = Some(self.epsilon);
-        f.seed = Some(self.seed);
-        f
+        energy::table_file(self.online.config(), &self.online.table, self.online.episodes, self.epsilon, self.seed)
     }
 
     fn save(&mut self) -> Result<String, String> {
