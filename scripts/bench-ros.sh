@@ -130,27 +130,25 @@ cat > "$WORK/idle.launch" <<EOF
   </group>
 </launch>
 EOF
+# measure_phase NAME ROSLAUNCH-ARGS...: launch, wait for the nodes, warm up, measure, stop.
+measure_phase() {
+  local name="$1" pairs
+  shift
+  roslaunch "$@" > "$WORK/${name}_launch.log" 2>&1 &
+  PIDS+=($!)
+  pairs="$(wait_children "${PIDS[0]}" "${NODES[@]}")"
+  sleep "$WARMUP"
+  # shellcheck disable=SC2086
+  measure "$name" $pairs
+  stop_phase
+}
 echo "bench: idle phase (${WARMUP} s warm-up, ${WINDOW} s window)..." >&2
-roslaunch "$WORK/idle.launch" > "$WORK/idle_launch.log" 2>&1 &
-PIDS+=($!)
-pairs="$(wait_children "${PIDS[0]}" "${NODES[@]}")"
-# shellcheck disable=SC2086
-set -- $pairs
-sleep "$WARMUP"
-measure idle "$@"
-stop_phase
+measure_phase idle "$WORK/idle.launch"
 
 # Phase 2, load: roslaunch miro_rl mock.launch (mock with its scripted users alice and bob,
 # 50 Hz sensors; both learners; bridge at 50 Hz control).
 echo "bench: load phase (mock.launch, full 50 Hz sensor load)..." >&2
-roslaunch miro_rl mock.launch robot:=miro data_dir:="$WORK/data_load" > "$WORK/load_launch.log" 2>&1 &
-PIDS+=($!)
-pairs="$(wait_children "${PIDS[0]}" "${NODES[@]}")"
-# shellcheck disable=SC2086
-set -- $pairs
-sleep "$WARMUP"
-measure load "$@"
-stop_phase
+measure_phase load miro_rl mock.launch robot:=miro data_dir:="$WORK/data_load"
 
 # Phase 3, latency: bridge + engagement_learner (config/bridge.yaml and config/engagement.yaml,
 # with ~touch/debounce lowered so that pats can come every HOLD+GAP ms), no mock; the bench client

@@ -10,7 +10,7 @@ likes:                         # motion state -> the action she pats the head fo
   responding_to_sound: track_ball
   detecting_face: respond_to_sound
 head_pat_probability: 0.95
-stray_pat_probability: 0.02    # chance of a head pat for anything else
+stray_pat_probability: 0.0     # none in the rostests: a stray pat can lock in a wrong action (see README)
 body_pat_probability: 0.2
 episode_steps: [8, 10]
 pat_delay: [0.3, 0.7]

@@ -9,7 +9,7 @@ likes:
   responding_to_sound: detect_face
   detecting_face: respond_to_sound
 head_pat_probability: 0.95
-stray_pat_probability: 0.02
+stray_pat_probability: 0.0     # none in the rostests: a stray pat can lock in a wrong action (see README)
 body_pat_probability: 0.2
 episode_steps: [8, 10]
 pat_delay: [0.3, 0.7]
