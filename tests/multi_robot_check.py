@@ -28,8 +28,9 @@ class MultiRobot(unittest.TestCase):
             report("%s: %d actions, persons %s" % (robot, actions[robot].count, sorted(persons)))
             self.assertEqual(persons, {person})
             # The bridge of each robot carries out its own learner's actions only.
+            # (Actions from before this node's subscription connected are not counted.)
             seqs = {m.seq for _, m in actions[robot].all}
-            carried = {m.action_seq for _, m in motion[robot].all if m.action_seq}
+            carried = {m.action_seq for _, m in motion[robot].all if m.action_seq >= min(seqs)}
             self.assertTrue(carried, "%s's bridge carried out no action" % robot)
             self.assertTrue(carried <= seqs, "%s's bridge ran actions it was not sent: %s" % (robot, carried - seqs))
         topics = [t for t, _ in rospy.get_published_topics()]
