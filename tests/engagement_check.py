@@ -49,13 +49,15 @@ class Engagement(unittest.TestCase):
         self.assertGreater(kinds.count("end_signal"), 0, "no user ever gave the end signal")
         for key in sorted(visits):
             report("  %-6s %-20s %3d choices  p(liked) %.3f -> %.3f" % (key + (visits[key], first[key], last[key])))
-        # A stray pat (the personas give one now and then) can lock in a wrong action in a rarely
-        # visited state, as in the paper's reward-only updates; so the verdict is per persona:
-        # in its most visited state the liked action's probability rises by more than 0.3, and
-        # over all states visited four times or more, weighted by visits, it ends above 0.6.
+        # The test personas pat only what they like (no stray pats), so the liked action's
+        # probability never falls; a state whose liked action the robot never happened to try
+        # stays at 1/3. The verdict: in each persona's most visited state it rises by more than
+        # 0.3, and over all states visited four times or more, weighted by visits, it ends above 0.6.
         for person in personas:
             keys = [k for k in visits if k[0] == person and visits[k] >= 4]
             self.assertTrue(keys, "no state visited four times with %s" % person)
+            for k in keys:
+                self.assertGreaterEqual(last[k], first[k] - 1e-9, "p(liked) fell for %s in %s" % k)
             top = max(keys, key=lambda k: visits[k])
             self.assertGreater(last[top] - first[top], 0.3, "p(liked) did not rise for %s in %s" % top)
             mean_last = sum(last[k] * visits[k] for k in keys) / sum(visits[k] for k in keys)

@@ -1,9 +1,9 @@
 # The engagement config for rostests: the paper's learning parameters, shorter actions, and a
-# lower starting temperature so a minute of simulated interaction shows learning.
+# lower starting temperature (5) so two minutes of simulated interaction show learning.
 engagement:
   learning_rate: 0.5
   discount: 0.9
-  initial_temperature: 10.0
+  initial_temperature: 5.0
   temperature_discount: 0.9
   min_temperature: 1.0
   head_pat_reward: 10.0
