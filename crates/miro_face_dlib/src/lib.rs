@@ -1,0 +1,1 @@
+//! dlib face encoder (being written).

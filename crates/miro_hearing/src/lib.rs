@@ -1,0 +1,1 @@
+//! MiRo-E hearing core (being written).

@@ -1,0 +1,1 @@
+//! MiRo-E vision core (being written).
