@@ -4,8 +4,16 @@
 //! - [`touch`]: touch bitmasks to head pats, body pats and the end signal (a back stroke).
 //! - [`behaviour`]: each behaviour as a control frame; driving to the dock on odometry.
 //! - [`world`]: the mock robot's body, battery and scripted users.
+//! - [`percept`]: ball, face and sound percepts and the sensor readings the controller uses.
+//! - [`safety`]: cliff, sonar and stale-stream gating applied last to every control frame.
+//! - [`controller`]: the closed-loop behaviours (`handle` / `deadline` / `control`).
+//! - [`sim`]: a tiny kinematic world that closes the controller's loop in tests and benches.
 
 pub mod behaviour;
+pub mod controller;
 pub mod limits;
+pub mod percept;
+pub mod safety;
+pub mod sim;
 pub mod touch;
 pub mod world;

@@ -1,0 +1,389 @@
+//! The last word on every control frame: nothing the behaviours ask for reaches the wheels
+//! unless it is safe. [`Safety::apply`] is what the [`crate::controller::Controller`] calls last.
+//!
+//! Rules (defaults in [`SafetyConfig`]):
+//! - **Cliff**: when either cliff sensor reads below `cliff_threshold` (high means floor
+//!   present), no forward motion: turning in place and backing off are still allowed.
+//! - **Sonar**: forward speed is scaled down linearly from `sonar_slow` to zero at `sonar_stop`
+//!   (as MiRo's demo does with 0.25 and 0.10 m). 0, +inf or beyond 1 m means nothing in range.
+//! - **Stale streams**: no cliff, sonar or odometry reading for `stale_after` seconds (or none
+//!   yet) stops the wheels entirely; [`SafetyEvent::Stale`] names the stream.
+//! - Every frame is clipped to the robot's limits (`crate::limits`), NaN becoming the default.
+//!
+//! Freshness is measured on the caller's clock (`now` when a reading was handed over), not on
+//! the readings' own stamps, which may come from another clock.
+
+use miro_rl_core::config::{check_range, ConfigError, Validate};
+use serde::{Deserialize, Serialize};
+use strum::{EnumIter, IntoStaticStr};
+
+use crate::behaviour::Command;
+use crate::limits::{clamp_cosmetic, clamp_joints, clip_velocity};
+use crate::percept::{BadInput, CliffReading, SonarReading};
+
+/// The safety rules' parameters. `config/…yaml` key `safety`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SafetyConfig {
+    /// Below this (0..1) a cliff sensor sees no floor. Default 0.4 (the MDK's 6 of 15 levels).
+    pub cliff_threshold: f64,
+    /// Forward speed starts falling at this sonar range, metres. Default 0.25.
+    pub sonar_slow: f64,
+    /// No forward motion at or inside this sonar range, metres. Default 0.10.
+    pub sonar_stop: f64,
+    /// A stream with no reading for this long, seconds, stops the wheels. Default 0.5.
+    pub stale_after: f64,
+}
+
+impl Default for SafetyConfig {
+    fn default() -> Self {
+        SafetyConfig { cliff_threshold: 0.4, sonar_slow: 0.25, sonar_stop: 0.10, stale_after: 0.5 }
+    }
+}
+
+impl Validate for SafetyConfig {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        check_range(p, "cliff_threshold", self.cliff_threshold, 0.0, 1.0, true)?;
+        check_range(p, "sonar_stop", self.sonar_stop, 0.0, 1.0, false)?;
+        check_range(p, "sonar_slow", self.sonar_slow, self.sonar_stop, 1.0, true)?;
+        check_range(p, "stale_after", self.stale_after, 0.0, 10.0, true)
+    }
+}
+
+/// The sensor streams the wheels depend on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumIter)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum Stream {
+    Cliff,
+    Sonar,
+    Odometry,
+}
+
+impl Stream {
+    pub const ALL: [Stream; 3] = [Stream::Cliff, Stream::Sonar, Stream::Odometry];
+
+    pub fn label(self) -> &'static str {
+        self.into()
+    }
+}
+
+/// What safety reports, each once when it changes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum SafetyEvent {
+    /// No reading from this stream for `stale_after` (`age` None: none ever): wheels stopped.
+    Stale { stream: Stream, age: Option<f64> },
+    /// The stream is back.
+    Recovered { stream: Stream },
+    /// A cliff sensor sees no floor: forward motion blocked.
+    Cliff { left: f32, right: f32 },
+    CliffCleared,
+    /// Something at or inside `sonar_stop`: forward motion blocked.
+    Obstacle { range: f64 },
+    ObstacleCleared,
+}
+
+/// What safety allows at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gate {
+    /// False when a stream is stale: the wheels stay still.
+    pub wheels: bool,
+    /// The share of a forward speed that may pass, 0..1 (backing is never scaled).
+    pub forward: f64,
+    pub cliff: bool,
+    /// The sonar's range when it sees something.
+    pub obstacle: Option<f64>,
+}
+
+impl Gate {
+    /// Forward motion is stopped (cliff, obstacle at the stop range, or stale streams).
+    pub fn forward_blocked(&self) -> bool {
+        !self.wheels || self.forward <= 0.0
+    }
+}
+
+/// The safety layer: the latest cliff and sonar readings and when each stream last arrived.
+#[derive(Debug, Clone)]
+pub struct Safety {
+    cfg: SafetyConfig,
+    cliff: Option<CliffReading>,
+    sonar: Option<SonarReading>,
+    /// Arrival time (caller's clock) per stream, in [`Stream::ALL`] order.
+    arrived: [Option<f64>; 3],
+    /// What was last reported, per stream: stale or not.
+    reported_stale: [bool; 3],
+    reported_cliff: bool,
+    reported_obstacle: bool,
+}
+
+fn index(s: Stream) -> usize {
+    s as usize
+}
+
+impl Safety {
+    pub fn new(cfg: SafetyConfig) -> Self {
+        Safety {
+            cfg,
+            cliff: None,
+            sonar: None,
+            arrived: [None; 3],
+            reported_stale: [false; 3],
+            reported_cliff: false,
+            reported_obstacle: false,
+        }
+    }
+
+    pub fn config(&self) -> &SafetyConfig {
+        &self.cfg
+    }
+
+    /// A cliff reading arrived at `now`. A bad one is refused and does not count as fresh.
+    pub fn cliff(&mut self, r: CliffReading, now: f64) -> Result<(), BadInput> {
+        r.check()?;
+        self.cliff = Some(r);
+        self.arrived[index(Stream::Cliff)] = Some(now);
+        Ok(())
+    }
+
+    pub fn sonar(&mut self, r: SonarReading, now: f64) -> Result<(), BadInput> {
+        r.check()?;
+        self.sonar = Some(r);
+        self.arrived[index(Stream::Sonar)] = Some(now);
+        Ok(())
+    }
+
+    /// An odometry reading (already checked by the caller) arrived at `now`.
+    pub fn odometry(&mut self, now: f64) {
+        self.arrived[index(Stream::Odometry)] = Some(now);
+    }
+
+    /// Seconds since the stream's last reading, `None` if it never sent one.
+    pub fn age(&self, s: Stream, now: f64) -> Option<f64> {
+        self.arrived[index(s)].map(|t| now - t)
+    }
+
+    pub fn is_stale(&self, s: Stream, now: f64) -> bool {
+        self.age(s, now).map_or(true, |a| !(a <= self.cfg.stale_after))
+    }
+
+    /// Which streams are stale now.
+    pub fn stale(&self, now: f64) -> impl Iterator<Item = Stream> + '_ {
+        Stream::ALL.into_iter().filter(move |s| self.is_stale(*s, now))
+    }
+
+    fn cliff_blocked(&self) -> bool {
+        let th = self.cfg.cliff_threshold as f32;
+        self.cliff.is_some_and(|c| c.left < th || c.right < th)
+    }
+
+    /// What may move now.
+    pub fn gate(&self, now: f64) -> Gate {
+        let wheels = self.stale(now).next().is_none();
+        let cliff = self.cliff_blocked();
+        let obstacle = self.sonar.and_then(|s| s.obstacle());
+        let sonar_scale = match obstacle {
+            Some(r) => ((r - self.cfg.sonar_stop) / (self.cfg.sonar_slow - self.cfg.sonar_stop)).clamp(0.0, 1.0),
+            None => 1.0,
+        };
+        let forward = if !wheels || cliff { 0.0 } else { sonar_scale };
+        Gate { wheels, forward, cliff, obstacle }
+    }
+
+    /// Reports what changed since the last call: streams going stale or coming back, cliff and
+    /// obstacle stops starting and ending.
+    pub fn update(&mut self, now: f64, out: &mut Vec<SafetyEvent>) {
+        for s in Stream::ALL {
+            let stale = self.is_stale(s, now);
+            if stale != self.reported_stale[index(s)] {
+                self.reported_stale[index(s)] = stale;
+                out.push(if stale {
+                    SafetyEvent::Stale { stream: s, age: self.age(s, now) }
+                } else {
+                    SafetyEvent::Recovered { stream: s }
+                });
+            }
+        }
+        let cliff = self.cliff_blocked();
+        if cliff != self.reported_cliff {
+            self.reported_cliff = cliff;
+            out.push(match self.cliff {
+                Some(c) if cliff => SafetyEvent::Cliff { left: c.left, right: c.right },
+                _ => SafetyEvent::CliffCleared,
+            });
+        }
+        let obstacle = self.sonar.and_then(|s| s.obstacle()).filter(|r| *r <= self.cfg.sonar_stop);
+        if obstacle.is_some() != self.reported_obstacle {
+            self.reported_obstacle = obstacle.is_some();
+            out.push(match obstacle {
+                Some(range) => SafetyEvent::Obstacle { range },
+                None => SafetyEvent::ObstacleCleared,
+            });
+        }
+    }
+
+    /// The next time a stream goes stale if nothing arrives.
+    pub fn deadline(&self) -> Option<f64> {
+        self.arrived.iter().flatten().map(|t| t + self.cfg.stale_after).reduce(f64::min)
+    }
+
+    /// The frame that may be sent: within the limits, wheels stopped when a stream is stale,
+    /// forward speed gated by the cliff sensors and scaled by the sonar.
+    pub fn apply(&self, c: Command, now: f64) -> Command {
+        let (mut linear, mut angular) = clip_velocity(c.linear, c.angular);
+        let gate = self.gate(now);
+        if !gate.wheels {
+            linear = 0.0;
+            angular = 0.0;
+        } else if linear > 0.0 {
+            linear *= gate.forward;
+        }
+        Command {
+            linear,
+            angular,
+            joints: clamp_joints(c.joints),
+            cosmetic: clamp_cosmetic(c.cosmetic),
+            illum: c.illum,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::limits::{COSMETIC_DEFAULT, JOINT_DEFAULT, JOINT_MAX, MAX_ANGULAR, MAX_LINEAR};
+
+    fn frame(linear: f64, angular: f64) -> Command {
+        Command { linear, angular, joints: JOINT_DEFAULT, cosmetic: COSMETIC_DEFAULT, illum: [0; 6] }
+    }
+
+    fn fed(now: f64, cliff: f32, sonar: f32) -> Safety {
+        let mut s = Safety::new(SafetyConfig::default());
+        s.cliff(CliffReading { left: cliff, right: 0.9, t: now }, now).unwrap();
+        s.sonar(SonarReading { range: sonar, t: now }, now).unwrap();
+        s.odometry(now);
+        s
+    }
+
+    #[test]
+    fn missing_streams_stop_the_wheels_and_say_which() {
+        let mut s = Safety::new(SafetyConfig::default());
+        assert_eq!(s.apply(frame(0.3, 1.0), 0.0), frame(0.0, 0.0));
+        let mut ev = vec![];
+        s.update(0.0, &mut ev);
+        let stale: Vec<_> = ev
+            .iter()
+            .map(|e| match e {
+                SafetyEvent::Stale { stream, age: None } => *stream,
+                other => panic!("{other:?}"),
+            })
+            .collect();
+        assert_eq!(stale, Stream::ALL.to_vec());
+        ev.clear();
+        s.update(0.1, &mut ev);
+        assert!(ev.is_empty(), "reported once: {ev:?}");
+    }
+
+    #[test]
+    fn a_stream_going_quiet_stops_the_wheels_after_stale_after() {
+        for quiet in Stream::ALL {
+            let mut s = fed(0.0, 0.9, f32::INFINITY);
+            let mut ev = vec![];
+            s.update(0.0, &mut ev);
+            assert!(ev.is_empty(), "{ev:?}");
+            for i in 1..=24 {
+                let t = f64::from(i) * 0.02;
+                if quiet != Stream::Cliff {
+                    s.cliff(CliffReading { left: 0.9, right: 0.9, t }, t).unwrap();
+                }
+                if quiet != Stream::Sonar {
+                    s.sonar(SonarReading { range: f32::INFINITY, t }, t).unwrap();
+                }
+                if quiet != Stream::Odometry {
+                    s.odometry(t);
+                }
+                assert_eq!(s.apply(frame(0.2, 0.5), t).linear, 0.2, "{quiet:?} at {t}");
+            }
+            assert_eq!(s.deadline(), Some(0.5));
+            let later = 0.5 + 1e-6;
+            assert_eq!(s.apply(frame(0.2, 0.5), later), frame(0.0, 0.0), "{quiet:?}");
+            s.update(later, &mut ev);
+            assert_eq!(ev, vec![SafetyEvent::Stale { stream: quiet, age: Some(later) }]);
+            ev.clear();
+            match quiet {
+                Stream::Cliff => s.cliff(CliffReading { left: 0.9, right: 0.9, t: later }, later).unwrap(),
+                Stream::Sonar => s.sonar(SonarReading { range: 0.0, t: later }, later).unwrap(),
+                Stream::Odometry => s.odometry(later),
+            }
+            s.update(later, &mut ev);
+            assert_eq!(ev, vec![SafetyEvent::Recovered { stream: quiet }]);
+        }
+    }
+
+    #[test]
+    fn a_cliff_blocks_forward_motion_only() {
+        let mut s = fed(0.0, 0.3, f32::INFINITY);
+        assert_eq!(s.apply(frame(0.3, 1.0), 0.0), frame(0.0, 1.0));
+        assert_eq!(s.apply(frame(-0.1, 1.0), 0.0), frame(-0.1, 1.0));
+        let mut ev = vec![];
+        s.update(0.0, &mut ev);
+        assert_eq!(ev, vec![SafetyEvent::Cliff { left: 0.3, right: 0.9 }]);
+        s.cliff(CliffReading { left: 0.41, right: 0.5, t: 0.0 }, 0.0).unwrap();
+        assert_eq!(s.apply(frame(0.3, 0.0), 0.0).linear, 0.3);
+        ev.clear();
+        s.update(0.0, &mut ev);
+        assert_eq!(ev, vec![SafetyEvent::CliffCleared]);
+        // A bad reading is refused and does not refresh the stream.
+        assert!(s.cliff(CliffReading { left: f32::NAN, right: 0.5, t: 0.4 }, 0.4).is_err());
+        assert_eq!(s.age(Stream::Cliff, 0.4), Some(0.4));
+    }
+
+    #[test]
+    fn the_sonar_slows_and_stops_forward_motion() {
+        let cases = [(0.5, 0.4), (0.25, 0.4), (0.175, 0.2), (0.10, 0.0), (0.05, 0.0), (0.0, 0.4), (2.0, 0.4)];
+        for (range, want) in cases {
+            let s = fed(0.0, 0.9, range);
+            let got = s.apply(frame(0.4, 0.0), 0.0).linear;
+            assert!((got - want).abs() < 1e-6, "range {range}: {got} not {want}");
+            assert_eq!(s.apply(frame(-0.2, 0.3), 0.0), frame(-0.2, 0.3), "backing is never slowed");
+        }
+        let mut s = fed(0.0, 0.9, 0.08);
+        let mut ev = vec![];
+        s.update(0.0, &mut ev);
+        assert!(matches!(ev[..], [SafetyEvent::Obstacle { range }] if (range - 0.08).abs() < 1e-6), "{ev:?}");
+    }
+
+    #[test]
+    fn frames_are_clipped_to_the_limits() {
+        let s = fed(0.0, 0.9, f32::INFINITY);
+        let c = s.apply(
+            Command {
+                linear: 9.0,
+                angular: f64::NAN,
+                joints: [0.0, 9.0, f64::NAN, 0.0],
+                cosmetic: [2.0, -1.0, 0.5, 0.5, 0.5, f64::INFINITY],
+                illum: [1; 6],
+            },
+            0.0,
+        );
+        assert_eq!(c.linear, MAX_LINEAR);
+        assert_eq!(c.angular, 0.0);
+        assert!(c.angular.abs() <= MAX_ANGULAR);
+        assert_eq!(c.joints[1], JOINT_MAX[1]);
+        assert_eq!(c.joints[2], JOINT_DEFAULT[2]);
+        assert_eq!(c.cosmetic, [1.0, 0.0, 0.5, 0.5, 0.5, COSMETIC_DEFAULT[5]]);
+    }
+
+    #[test]
+    fn config_is_validated() {
+        assert!(SafetyConfig::default().validate("safety").is_ok());
+        let bad = SafetyConfig { sonar_slow: 0.05, ..Default::default() };
+        assert_eq!(bad.validate("safety").unwrap_err().key, "safety.sonar_slow");
+        let bad = SafetyConfig { stale_after: f64::NAN, ..Default::default() };
+        assert_eq!(bad.validate("safety").unwrap_err().key, "safety.stale_after");
+        let c: SafetyConfig = serde_yaml::from_str("stale_after: 0.3\n").unwrap();
+        assert_eq!(c.stale_after, 0.3);
+        assert_eq!(c.sonar_stop, 0.10);
+        assert!(serde_yaml::from_str::<SafetyConfig>("stale: 1\n").is_err());
+    }
+}
