@@ -210,6 +210,12 @@ pub struct AvoidConfig {
     /// After this many blocks without reaching the dock, report failure (and go on trying).
     /// Default 8.
     pub max_retries: u32,
+    /// What the sonar sees within this range, metres (and where a cliff sensor lost the floor),
+    /// is remembered on odometry while going to the dock. Default 0.5.
+    pub map_range: f64,
+    /// The way to the dock keeps the body's centre this far from remembered points, metres.
+    /// Default 0.3.
+    pub clearance: f64,
 }
 
 impl Default for AvoidConfig {
@@ -223,6 +229,8 @@ impl Default for AvoidConfig {
             skirt_speed: 0.15,
             switch_side_after: 3,
             max_retries: 8,
+            map_range: 0.5,
+            clearance: 0.3,
         }
     }
 }
@@ -308,7 +316,9 @@ impl Validate for AvoidConfig {
         check_range(p, "skirt_distance", self.skirt_distance, 0.0, 10.0, false)?;
         pos(p, "skirt_speed", self.skirt_speed, crate::limits::MAX_LINEAR)?;
         check_range(p, "switch_side_after", f64::from(self.switch_side_after), 1.0, 1000.0, false)?;
-        check_range(p, "max_retries", f64::from(self.max_retries), 1.0, 1e6, false)
+        check_range(p, "max_retries", f64::from(self.max_retries), 1.0, 1e6, false)?;
+        check_range(p, "map_range", self.map_range, 0.0, crate::percept::SONAR_MAX, false)?;
+        check_range(p, "clearance", self.clearance, 0.0, 5.0, false)
     }
 }
 
@@ -500,6 +510,8 @@ struct Run {
     retries: u32,
     blocks_on_side: u32,
     avoid_side: f64,
+    /// Obstacle and cliff points seen on the way to the dock (odometry frame).
+    obstacles: Vec<(f64, f64)>,
 }
 
 impl Run {
@@ -517,6 +529,7 @@ impl Run {
             retries: 0,
             blocks_on_side: 0,
             avoid_side: 1.0,
+            obstacles: Vec::new(),
         }
     }
 }
@@ -808,7 +821,7 @@ impl Controller {
             let settled = if ball {
                 let c = &self.cfg.ball;
                 let e = range.map(|r| r - c.approach_distance);
-                if e.is_some_and(|e| e.abs() > 3.0 * c.reached_tolerance) {
+                if e.is_some_and(|e| e.abs() > 2.0 * c.reached_tolerance) {
                     self.run.succeeded = false;
                 }
                 e.is_some_and(|e| e.abs() < c.reached_tolerance) && bearing.abs() < c.centred_tolerance
@@ -852,10 +865,54 @@ impl Controller {
         }
     }
 
+    /// The heading error towards the dock, steering past remembered obstacle points on the
+    /// avoiding side: a point closer than the dock whose `clearance` circle the straight way
+    /// would cross bends the way to that circle's tangent.
     fn dock_heading_error(&self) -> f64 {
         let (x, y) = self.xy();
         let d = &self.cfg.dock;
-        wrap((d.y - y).atan2(d.x - x) - self.theta())
+        let direct = (d.y - y).atan2(d.x - x);
+        let to_dock = (d.x - x).hypot(d.y - y);
+        let side = self.run.avoid_side;
+        let mut heading = direct;
+        for _ in 0..3 {
+            for &(ox, oy) in &self.run.obstacles {
+                let dist = (ox - x).hypot(oy - y);
+                if dist >= to_dock {
+                    continue;
+                }
+                let half = (self.cfg.avoid.clearance / dist).min(1.0).asin();
+                let dir = (oy - y).atan2(ox - x);
+                let off = wrap(heading - dir);
+                if off.abs() < half {
+                    heading = dir + side * half;
+                }
+            }
+        }
+        wrap(heading - self.theta())
+    }
+
+    /// Remembers what the sonar and the cliff sensors show (at most 64 points, 5 cm apart).
+    fn map(&mut self, now: f64) {
+        let gate = self.safety.gate(now);
+        let (cx, cy) = self.camera_point();
+        let gaze = self.theta() + self.head_yaw(now);
+        let mut points = vec![];
+        if let Some(r) = gate.obstacle.filter(|r| *r <= self.cfg.avoid.map_range) {
+            points.push((cx + r * gaze.cos(), cy + r * gaze.sin()));
+        }
+        if gate.cliff {
+            points.push((cx, cy));
+        }
+        for p in points {
+            let known = self.run.obstacles.iter().any(|o| (o.0 - p.0).hypot(o.1 - p.1) < 0.05);
+            if !known {
+                if self.run.obstacles.len() >= 64 {
+                    self.run.obstacles.remove(0);
+                }
+                self.run.obstacles.push(p);
+            }
+        }
     }
 
     fn advance_dock(&mut self, now: f64, out: &mut Vec<Event>) {
@@ -867,6 +924,9 @@ impl Controller {
                 out.push(self.outcome(OutcomeResult::Success(Success::DockReached)));
             }
             return;
+        }
+        if self.safety.gate(now).wheels {
+            self.map(now);
         }
         let gate = self.safety.gate(now);
         let blocked = gate.wheels && (gate.cliff || gate.obstacle.is_some_and(|r| r <= self.cfg.avoid.block_range));
@@ -888,7 +948,7 @@ impl Controller {
         let failure = self.outcome(OutcomeResult::Failure(Failure::DockBlocked));
         match self.run.dock {
             DockPhase::Drive => {
-                if blocked && self.dock_heading_error().abs() < 0.5 {
+                if blocked {
                     start_back(&mut self.run, out, failure);
                 }
             }

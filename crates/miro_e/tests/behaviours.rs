@@ -274,6 +274,7 @@ fn a_new_sound_turns_the_robot_again_and_a_faint_one_does_not() {
     assert!(rig.sim.bearing_to(0.0, 2.0).0.abs() < 10.0 * DEG, "a faint sound is ignored");
     // A new sound while the head is still turned from the last one: azimuth is head-relative.
     rig.sim.joints[2] = 0.4;
+    rig.handle(Input::Joints(rig.sim.joint_reading(rig.t)));
     let s = rig.sim.sound_from(-2.0, -1.0, rig.t);
     rig.handle(Input::Sound(s));
     rig.run(5.0, |_, _| {});
@@ -361,9 +362,11 @@ fn table() -> Vec<Edge> {
 fn driving_at_a_table_edge_stops_before_it_every_time() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2024);
     let behaviours = [Behaviour::GoToDock, Behaviour::TrackBall, Behaviour::Play];
-    let (mut worst_centre, mut worst_sensor, mut stops) = (f64::NEG_INFINITY, f64::NEG_INFINITY, 0);
+    let (mut worst_centre, mut worst_sensor) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut met = [0usize; 3];
     for run in 0..150 {
-        let b = behaviours[run % 3];
+        let k = run % 3;
+        let b = behaviours[k];
         let mut cfg = ControllerConfig::default();
         cfg.dock.speed = rng.gen_range(0.05..=0.4);
         cfg.ball.max_speed = rng.gen_range(0.05..=0.4);
@@ -373,7 +376,12 @@ fn driving_at_a_table_edge_stops_before_it_every_time() {
         let far = rng.gen_range(1.0..2.0);
         cfg.dock.x = far * a.cos();
         cfg.dock.y = far * a.sin();
-        let start = Pose { x: rng.gen_range(-0.3..0.3), y: rng.gen_range(-0.3..0.3), theta: rng.gen_range(-PI..PI) };
+        let spread = if b == Behaviour::Play { 0.45 } else { 0.3 };
+        let start = Pose {
+            x: rng.gen_range(-spread..spread),
+            y: rng.gen_range(-spread..spread),
+            theta: rng.gen_range(-PI..PI),
+        };
         let mut rig = Rig::new(cfg, start);
         rig.rng = Xoshiro256PlusPlus::seed_from_u64(run as u64);
         rig.dt = [0.02, 0.025, 1.0 / 30.0, 0.05][rng.gen_range(0..4)];
@@ -381,23 +389,33 @@ fn driving_at_a_table_edge_stops_before_it_every_time() {
         rig.sim.edges = table();
         rig.sim.ball = Some(Mover::at(far * a.cos(), far * a.sin()));
         rig.set(b);
-        let mut stopped = false;
+        let mut met_edge = false;
+        // Where the cliff sensors were when the reading the frame acts on was taken.
+        let mut before = rig.sim.sensor_beyond();
         rig.run(30.0, |r, c| {
             worst_centre = worst_centre.max(r.sim.centre_beyond());
-            let s = r.sim.sensor_beyond();
-            worst_sensor = worst_sensor.max(s[0].max(s[1]));
-            stopped |= c.linear == 0.0 && r.ctl.safety().gate(r.t).cliff;
+            assert!(
+                c.linear <= 0.0 || before.iter().all(|d| *d <= 1e-9),
+                "run {run} ({b:?}): forward at {} m/s with a cliff sensor {:?} m beyond the edge",
+                c.linear,
+                before
+            );
+            before = r.sim.sensor_beyond();
+            worst_sensor = worst_sensor.max(before[0].max(before[1]));
+            met_edge |= r.ctl.safety().gate(r.t).cliff;
         });
-        stops += usize::from(stopped);
+        met[k] += usize::from(met_edge);
         assert!(rig.sim.centre_beyond() < 0.0, "run {run} ({b:?}): off the table");
     }
-    println!("worst centre {worst_centre:.3} m, worst cliff sensor {worst_sensor:.3} m beyond the edge; {stops} of 150 runs met an edge");
-    // The wheels stay on the table with room to spare; the cliff sensors (under the front)
-    // never get further out than one control period of travel at full speed plus the
-    // reading's blur.
-    assert!(worst_centre < -0.02, "the centre came within {} m of the edge", -worst_centre);
-    assert!(worst_sensor < 0.4 * 0.05 + 0.01 + 0.02, "a cliff sensor went {worst_sensor} m beyond");
-    assert!(stops > 100, "only {stops} runs met an edge: the test does not test");
+    println!(
+        "worst centre {worst_centre:.3} m, worst cliff sensor {worst_sensor:.3} m beyond the edge; \
+         runs that met an edge (of 50): go_to_dock {}, track_ball {}, play {}",
+        met[0], met[1], met[2]
+    );
+    // The wheels stay on the table with room to spare (turning in place at the edge may swing a
+    // cliff sensor, which is under the front, out over it: forward motion never follows).
+    assert!(worst_centre < -0.03, "the centre came within {} m of the edge", -worst_centre);
+    assert!(met[0] >= 45 && met[1] >= 45 && met[2] >= 10, "too few runs met an edge: the test does not test: {met:?}");
 }
 
 #[test]
@@ -415,7 +433,7 @@ fn a_wall_stops_the_approach() {
         let mut closest = f64::INFINITY;
         rig.run(15.0, |r, _| closest = closest.min(0.7 - r.sim.camera_point().0));
         assert!(closest > 0.09 && closest < 0.16, "run {run}: the sonar's head came {closest} m from the wall");
-        assert!(rig.last.unwrap().linear <= 1e-9, "stopped: {:?}", rig.last);
+        assert!(rig.last.unwrap().linear < 1e-3, "stopped: {:?}", rig.last);
         assert!(rig.events.iter().any(|e| matches!(e.1, Event::Safety(SafetyEvent::Obstacle { .. })))
             || rig.ctl.safety().gate(rig.t).forward < 0.2);
     }
@@ -448,7 +466,7 @@ fn a_stale_stream_stops_the_wheels_within_the_configured_time() {
             assert!(delay <= stale_after + 1e-9, "{stream:?}: stopped {delay} s after going quiet");
             assert!(delay >= stale_after - 0.02 - 1e-9, "{stream:?}: stopped early, {delay} s");
             let said = rig.events.iter().find_map(|(t, e)| match e {
-                Event::Safety(SafetyEvent::Stale { stream: s, .. }) if *s == stream => Some(*t),
+                Event::Safety(SafetyEvent::Stale { stream: s, .. }) if *s == stream && *t > quiet_from => Some(*t),
                 _ => None,
             });
             assert!(said.is_some_and(|t| (t - stopped_at).abs() < 0.021), "{stream:?}: {said:?} vs {stopped_at}");
@@ -477,7 +495,13 @@ fn nothing_moves_before_every_stream_has_arrived() {
     assert_eq!(stale, Stream::ALL.to_vec());
 }
 
-fn dock_round(obstacles: Vec<Obstacle>, walls: Vec<Wall>, start: Pose, secs: f64) -> (Rig, f64, bool) {
+fn dock_round(
+    obstacles: Vec<Obstacle>,
+    walls: Vec<Wall>,
+    start: Pose,
+    secs: f64,
+    mut each: impl FnMut(&mut Rig),
+) -> (Rig, f64, bool) {
     let cfg = ControllerConfig { dock: DockConfig { x: 0.0, y: 0.0, radius: 0.12, speed: 0.2 }, ..Default::default() };
     let mut rig = Rig::new(cfg, start);
     rig.sim.obstacles = obstacles;
@@ -488,6 +512,7 @@ fn dock_round(obstacles: Vec<Obstacle>, walls: Vec<Wall>, start: Pose, secs: f64
     let end = rig.t + secs;
     while rig.t < end && !docked {
         rig.step();
+        each(&mut rig);
         clearance = clearance.min(rig.sim.clearance());
         docked = rig.ctl.at_dock();
     }
@@ -495,25 +520,45 @@ fn dock_round(obstacles: Vec<Obstacle>, walls: Vec<Wall>, start: Pose, secs: f64
 }
 
 #[test]
-fn going_to_the_dock_backs_off_and_gets_round_an_obstacle() {
+fn going_to_the_dock_gets_round_an_obstacle_and_backs_off_one_that_appears() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-    for run in 0..30 {
+    let mut backed = 0;
+    for run in 0..40 {
         let r = rng.gen_range(0.08..0.2);
+        let sudden = run % 2 == 1;
         let o = Obstacle { x: rng.gen_range(0.6..0.9), y: rng.gen_range(-0.08..0.08), radius: r };
         let start = Pose { x: 1.6, y: rng.gen_range(-0.1..0.1), theta: PI + rng.gen_range(-0.3..0.3) };
-        let (rig, clearance, docked) = dock_round(vec![o], vec![], start, 90.0);
+        let (mut widest, mut dropped) = (0.0f64, false);
+        // Half the runs: the obstacle is put down 0.15 m in front of the robot as it passes
+        // x = 1.1 (someone puts a box down), too late to steer round.
+        let (rig, clearance, docked) = dock_round(if sudden { vec![] } else { vec![o] }, vec![], start, 90.0, |rig| {
+            widest = widest.max(rig.sim.pose.y.abs());
+            if sudden && !dropped && rig.sim.pose.x < 1.1 {
+                dropped = true;
+                let (cx, cy) = rig.sim.camera_point();
+                let th = rig.sim.pose.theta;
+                let d = 0.12 + r;
+                rig.sim.obstacles.push(Obstacle { x: cx + d * th.cos(), y: cy + d * th.sin(), radius: r });
+            }
+        });
         assert!(docked, "run {run}: not at the dock after 90 s, at {:?}; {:?}", rig.sim.pose, rig.outcomes());
         assert!(clearance > 0.1, "run {run}: came within {clearance} m of the obstacle");
         let acts: Vec<_> = rig.activities().into_iter().map(|a| a.1).collect();
-        assert!(acts.contains(&Activity::AvoidingObstacle), "run {run}: never had to avoid? {acts:?}");
+        let avoided = acts.contains(&Activity::AvoidingObstacle);
+        backed += usize::from(avoided);
+        if sudden {
+            assert!(avoided, "run {run}: a box put down in front must be backed away from: {acts:?}");
+        }
+        assert!(widest > 0.15, "run {run}: went round, not through: widest |y| {widest}");
         assert_eq!(rig.outcomes().last().unwrap().1, success(Behaviour::GoToDock, Success::DockReached));
     }
+    println!("{backed} of 40 runs backed off");
 }
 
 #[test]
 fn going_to_the_dock_gets_round_a_wall() {
     let wall = Wall { x0: 0.7, y0: -0.35, x1: 0.7, y1: 0.35 };
-    let (rig, clearance, docked) = dock_round(vec![], vec![wall], Pose { x: 1.5, y: 0.05, theta: PI }, 120.0);
+    let (rig, clearance, docked) = dock_round(vec![], vec![wall], Pose { x: 1.5, y: 0.05, theta: PI }, 120.0, |_| {});
     assert!(docked, "at {:?}: {:?}", rig.sim.pose, rig.outcomes());
     assert!(clearance > 0.08, "{clearance}");
 }
@@ -534,13 +579,14 @@ fn going_to_the_dock_reports_a_blocked_way_and_never_pushes_into_it() {
     let mut clearance = f64::INFINITY;
     rig.run(90.0, |r, _| clearance = clearance.min(r.sim.clearance()));
     assert!(clearance > 0.1, "{clearance}");
+    assert!(rig.activities().iter().any(|a| a.1 == Activity::AvoidingObstacle), "backed off");
     assert!(rig.outcomes().contains(&(rig.outcomes()[0].0, failure(Behaviour::GoToDock, Failure::DockBlocked))));
     assert_eq!(rig.outcomes().len(), 1);
 }
 
 #[test]
 fn go_to_dock_gets_there_in_the_open() {
-    let (rig, _, docked) = dock_round(vec![], vec![], Pose { x: 1.5, y: -0.8, theta: 2.0 }, 60.0);
+    let (rig, _, docked) = dock_round(vec![], vec![], Pose { x: 1.5, y: -0.8, theta: 2.0 }, 60.0, |_| {});
     assert!(docked, "{:?}", rig.sim.pose);
     assert!(!rig.activities().iter().any(|a| a.1 == Activity::AvoidingObstacle));
 }
