@@ -338,7 +338,10 @@ impl Validate for ControllerConfig {
         if self.avoid.block_range < self.safety.sonar_stop {
             return Err(ConfigError::new(
                 join(&join(p, "avoid"), "block_range"),
-                format!("{} is inside safety.sonar_stop {}: driving would stop before it counts as blocked", self.avoid.block_range, self.safety.sonar_stop),
+                format!(
+                    "{} is inside safety.sonar_stop {}: driving would stop before it counts as blocked",
+                    self.avoid.block_range, self.safety.sonar_stop
+                ),
             ));
         }
         Ok(())
@@ -461,7 +464,11 @@ impl Outcome {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
     /// What the robot is doing changed (or a behaviour started).
-    Activity { behaviour: Behaviour, activity: Activity, motion: MotionState },
+    Activity {
+        behaviour: Behaviour,
+        activity: Activity,
+        motion: MotionState,
+    },
     Outcome(Outcome),
     Safety(SafetyEvent),
     /// A percept or reading was refused; nothing else changed.
@@ -997,7 +1004,11 @@ impl Controller {
         let t = now - r.search_since;
         let side = r.side;
         // Never seen: a full sweep first; lost: a sweep starting on the side it was last seen.
-        let (phase, scan_time) = if r.ever_seen { (side * std::f64::consts::FRAC_PI_2, before_turn) } else { (0.0, self.cfg.head.scan_period) };
+        let (phase, scan_time) = if r.ever_seen {
+            (side * std::f64::consts::FRAC_PI_2, before_turn)
+        } else {
+            (0.0, self.cfg.head.scan_period)
+        };
         if t < scan_time {
             (self.scan(t, phase), 0.0)
         } else {
@@ -1094,7 +1105,13 @@ impl Controller {
                 brightness = 60;
             }
         }
-        let raw = Command { linear: v, angular: w, joints, cosmetic, illum: [illum_word(brightness, self.behaviour.colour()); 6] };
+        let raw = Command {
+            linear: v,
+            angular: w,
+            joints,
+            cosmetic,
+            illum: [illum_word(brightness, self.behaviour.colour()); 6],
+        };
         let frame = self.safety.apply(raw, now);
         self.commanded = frame.joints;
         frame

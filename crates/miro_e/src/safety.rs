@@ -73,14 +73,24 @@ impl Stream {
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum SafetyEvent {
     /// No reading from this stream for `stale_after` (`age` None: none ever): wheels stopped.
-    Stale { stream: Stream, age: Option<f64> },
+    Stale {
+        stream: Stream,
+        age: Option<f64>,
+    },
     /// The stream is back.
-    Recovered { stream: Stream },
+    Recovered {
+        stream: Stream,
+    },
     /// A cliff sensor sees no floor: forward motion blocked.
-    Cliff { left: f32, right: f32 },
+    Cliff {
+        left: f32,
+        right: f32,
+    },
     CliffCleared,
     /// Something at or inside `sonar_stop`: forward motion blocked.
-    Obstacle { range: f64 },
+    Obstacle {
+        range: f64,
+    },
     ObstacleCleared,
 }
 
@@ -164,7 +174,7 @@ impl Safety {
     }
 
     pub fn is_stale(&self, s: Stream, now: f64) -> bool {
-        self.age(s, now).map_or(true, |a| !(a <= self.cfg.stale_after))
+        !self.age(s, now).is_some_and(|a| a <= self.cfg.stale_after)
     }
 
     /// Which streams are stale now.

@@ -143,7 +143,9 @@ fn the_ball_ends_centred_at_the_set_distance_wherever_it_starts() {
             assert!(b.abs() < 3.0 * DEG, "ball at {deg} deg {dist} m: bearing {} deg at the end", b / DEG);
             assert!((r - 0.2).abs() < 0.05, "ball at {deg} deg {dist} m: {r} m at the end");
             assert!((rig.sim.joints[2] - b).abs() < 3.0 * DEG, "head on the ball: yaw {}", rig.sim.joints[2] / DEG);
-            assert!(rig.outcomes().contains(&(rig.outcomes()[0].0, success(Behaviour::TrackBall, Success::BallReached))));
+            assert!(rig
+                .outcomes()
+                .contains(&(rig.outcomes()[0].0, success(Behaviour::TrackBall, Success::BallReached))));
             assert_eq!(rig.ctl.activity(), Activity::TrackingBall);
             assert_eq!(rig.ctl.motion(), MotionState::TrackingBall);
             let c = rig.last.unwrap();
@@ -279,7 +281,8 @@ fn a_new_sound_turns_the_robot_again_and_a_faint_one_does_not() {
     rig.handle(Input::Sound(s));
     rig.run(5.0, |_, _| {});
     assert!(rig.sim.bearing_to(-2.0, -1.0).0.abs() < 10.0 * DEG, "{}", rig.sim.bearing_to(-2.0, -1.0).0 / DEG);
-    let faced = rig.outcomes().iter().filter(|o| o.1 == success(Behaviour::RespondToSound, Success::FacedSound)).count();
+    let faced =
+        rig.outcomes().iter().filter(|o| o.1 == success(Behaviour::RespondToSound, Success::FacedSound)).count();
     assert_eq!(faced, 2);
 }
 
@@ -434,8 +437,10 @@ fn a_wall_stops_the_approach() {
         rig.run(15.0, |r, _| closest = closest.min(0.7 - r.sim.camera_point().0));
         assert!(closest > 0.09 && closest < 0.16, "run {run}: the sonar's head came {closest} m from the wall");
         assert!(rig.last.unwrap().linear < 1e-3, "stopped: {:?}", rig.last);
-        assert!(rig.events.iter().any(|e| matches!(e.1, Event::Safety(SafetyEvent::Obstacle { .. })))
-            || rig.ctl.safety().gate(rig.t).forward < 0.2);
+        assert!(
+            rig.events.iter().any(|e| matches!(e.1, Event::Safety(SafetyEvent::Obstacle { .. })))
+                || rig.ctl.safety().gate(rig.t).forward < 0.2
+        );
     }
 }
 
