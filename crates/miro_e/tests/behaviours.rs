@@ -29,6 +29,8 @@ struct Rig {
     feed: [bool; 3],
     events: Vec<(f64, Event)>,
     last: Option<Command>,
+    /// A broken cliff sensor that always reports floor (for the control experiment).
+    blind_cliff: bool,
 }
 
 impl Rig {
@@ -44,6 +46,7 @@ impl Rig {
             feed: [true; 3],
             events: vec![],
             last: None,
+            blind_cliff: false,
         }
     }
 
@@ -64,7 +67,11 @@ impl Rig {
         }
         self.handle(Input::Joints(self.sim.joint_reading(t)));
         if self.feed[Stream::Cliff as usize] {
-            self.handle(Input::Cliff(self.sim.cliff(t)));
+            let mut c = self.sim.cliff(t);
+            if self.blind_cliff {
+                (c.left, c.right) = (0.8, 0.8);
+            }
+            self.handle(Input::Cliff(c));
         }
         if self.feed[Stream::Sonar as usize] {
             self.handle(Input::Sonar(self.sim.sonar(t)));
@@ -247,6 +254,8 @@ fn the_robot_ends_facing_a_sound_from_all_around() {
         rig.run(0.3, |_, _| {});
         assert_eq!(rig.ctl.activity(), Activity::Listening);
         assert_eq!(rig.last.unwrap().cosmetic[4], 0.8, "ears up");
+        let c = rig.last.unwrap();
+        assert_eq!((c.linear, c.angular, c.joints[2]), (0.0, 0.0, 0.0), "nothing heard: holds still");
         let s = rig.sim.sound_from(sx, sy, rig.t);
         rig.handle(Input::Sound(s));
         assert_eq!(rig.ctl.activity(), Activity::OrientingToSound);
@@ -419,6 +428,26 @@ fn driving_at_a_table_edge_stops_before_it_every_time() {
     // cliff sensor, which is under the front, out over it: forward motion never follows).
     assert!(worst_centre < -0.03, "the centre came within {} m of the edge", -worst_centre);
     assert!(met[0] >= 45 && met[1] >= 45 && met[2] >= 10, "too few runs met an edge: the test does not test: {met:?}");
+}
+
+#[test]
+fn with_blind_cliff_sensors_the_same_drives_go_off_the_table() {
+    // The control experiment for the test above: the scenario does drive at edges.
+    let mut off = 0;
+    for run in 0..20 {
+        let a = -PI + 2.0 * PI * f64::from(run) / 20.0;
+        let mut cfg = ControllerConfig::default();
+        cfg.dock.x = 1.5 * a.cos();
+        cfg.dock.y = 1.5 * a.sin();
+        let mut rig = Rig::new(cfg, Pose::default());
+        rig.sim.edges = table();
+        rig.blind_cliff = true;
+        rig.set(Behaviour::GoToDock);
+        let mut went_off = false;
+        rig.run(15.0, |r, _| went_off |= r.sim.centre_beyond() > 0.0);
+        off += usize::from(went_off);
+    }
+    assert_eq!(off, 20, "only {off} of 20 blind drives went over the edge");
 }
 
 #[test]
