@@ -85,7 +85,7 @@ impl Default for HearingConfig {
             pre_onset: 200,
             band_low_hz: 200.0,
             band_high_hz: 7000.0,
-            phat_beta: 1.0,
+            phat_beta: 0.5,
             refine: Refine::Upsampled,
             upsample: 16,
             source_elevation: 0.0,

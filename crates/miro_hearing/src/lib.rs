@@ -11,6 +11,7 @@
 //! - [`synth`] makes synthetic blocks from sources in a room (tests, the mock robot).
 
 pub mod config;
+pub mod eval;
 pub mod gcc;
 pub mod geometry;
 pub mod hearing;
