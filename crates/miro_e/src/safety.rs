@@ -33,11 +33,21 @@ pub struct SafetyConfig {
     pub sonar_stop: f64,
     /// A stream with no reading for this long, seconds, stops the wheels. Default 0.5.
     pub stale_after: f64,
+    /// Treat a sonar reading of exactly 0 as "too close to measure" (stop) rather than
+    /// "nothing in range". MiRo's GUI shows 0 as "short"; the default (false) follows the
+    /// reference notes' reading of 0 as nothing.
+    pub zero_means_near: bool,
 }
 
 impl Default for SafetyConfig {
     fn default() -> Self {
-        SafetyConfig { cliff_threshold: 0.4, sonar_slow: 0.25, sonar_stop: 0.10, stale_after: 0.5 }
+        SafetyConfig {
+            cliff_threshold: 0.4,
+            sonar_slow: 0.25,
+            sonar_stop: 0.10,
+            stale_after: 0.5,
+            zero_means_near: false,
+        }
     }
 }
 
@@ -182,6 +192,15 @@ impl Safety {
         Stream::ALL.into_iter().filter(move |s| self.is_stale(*s, now))
     }
 
+    /// The sonar's range to something in front, if it sees anything.
+    fn obstacle(&self) -> Option<f64> {
+        let s = self.sonar?;
+        if self.cfg.zero_means_near && s.range == 0.0 {
+            return Some(0.0);
+        }
+        s.obstacle()
+    }
+
     fn cliff_blocked(&self) -> bool {
         let th = self.cfg.cliff_threshold as f32;
         self.cliff.is_some_and(|c| c.left < th || c.right < th)
@@ -191,7 +210,7 @@ impl Safety {
     pub fn gate(&self, now: f64) -> Gate {
         let wheels = self.stale(now).next().is_none();
         let cliff = self.cliff_blocked();
-        let obstacle = self.sonar.and_then(|s| s.obstacle());
+        let obstacle = self.obstacle();
         let sonar_scale = match obstacle {
             Some(r) => ((r - self.cfg.sonar_stop) / (self.cfg.sonar_slow - self.cfg.sonar_stop)).clamp(0.0, 1.0),
             None => 1.0,
@@ -222,7 +241,7 @@ impl Safety {
                 _ => SafetyEvent::CliffCleared,
             });
         }
-        let obstacle = self.sonar.and_then(|s| s.obstacle()).filter(|r| *r <= self.cfg.sonar_stop);
+        let obstacle = self.obstacle().filter(|r| *r <= self.cfg.sonar_stop);
         if obstacle.is_some() != self.reported_obstacle {
             self.reported_obstacle = obstacle.is_some();
             out.push(match obstacle {
@@ -357,6 +376,11 @@ mod tests {
             assert!((got - want).abs() < 1e-6, "range {range}: {got} not {want}");
             assert_eq!(s.apply(frame(-0.2, 0.3), 0.0), frame(-0.2, 0.3), "backing is never slowed");
         }
+        let mut near = Safety::new(SafetyConfig { zero_means_near: true, ..Default::default() });
+        near.cliff(CliffReading { left: 0.9, right: 0.9, t: 0.0 }, 0.0).unwrap();
+        near.sonar(SonarReading { range: 0.0, t: 0.0 }, 0.0).unwrap();
+        near.odometry(0.0);
+        assert_eq!(near.apply(frame(0.4, 0.0), 0.0).linear, 0.0, "0 as too close: stop");
         let mut s = fed(0.0, 0.9, 0.08);
         let mut ev = vec![];
         s.update(0.0, &mut ev);

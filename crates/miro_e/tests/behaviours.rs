@@ -453,6 +453,7 @@ fn with_blind_cliff_sensors_the_same_drives_go_off_the_table() {
 #[test]
 fn a_wall_stops_the_approach() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
     for run in 0..40 {
         let mut cfg = ControllerConfig::default();
         cfg.ball.max_speed = rng.gen_range(0.1..=0.4);
@@ -465,12 +466,14 @@ fn a_wall_stops_the_approach() {
         let mut closest = f64::INFINITY;
         rig.run(15.0, |r, _| closest = closest.min(0.7 - r.sim.camera_point().0));
         assert!(closest > 0.09 && closest < 0.16, "run {run}: the sonar's head came {closest} m from the wall");
+        (lo, hi) = (lo.min(closest), hi.max(closest));
         assert!(rig.last.unwrap().linear < 1e-3, "stopped: {:?}", rig.last);
         assert!(
             rig.events.iter().any(|e| matches!(e.1, Event::Safety(SafetyEvent::Obstacle { .. })))
                 || rig.ctl.safety().gate(rig.t).forward < 0.2
         );
     }
+    println!("closest approach of the sonar to the wall over 40 runs: {lo:.3}..{hi:.3} m");
 }
 
 #[test]
