@@ -79,7 +79,11 @@ fn main() {
                     }
                     by_snr[j].2.add(&t, &o);
                 }
-                let miss = if cell.detected < cell.trials { format!("({})", cell.trials - cell.detected) } else { String::new() };
+                let miss = if cell.detected < cell.trials {
+                    format!("({})", cell.trials - cell.detected)
+                } else {
+                    String::new()
+                };
                 print!("{:>9}", format!("{:.1}{miss}", cell.mean_error));
             }
             println!();

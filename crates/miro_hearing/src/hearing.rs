@@ -8,8 +8,8 @@ use thiserror::Error;
 use crate::config::{HearingConfig, WhileMoving};
 use crate::gcc::{CrossSpectrum, Gcc};
 use crate::geometry::{
-    direction, far_field_tdoa, wrap_angle, MicArray, BLOCK_LEN, BLOCK_SAMPLES, BLOCK_SECONDS, CENTRE, CHANNELS,
-    LEFT, RIGHT, SAMPLE_RATE, TAIL,
+    direction, far_field_tdoa, wrap_angle, MicArray, BLOCK_LEN, BLOCK_SAMPLES, BLOCK_SECONDS, CENTRE, CHANNELS, LEFT,
+    RIGHT, SAMPLE_RATE, TAIL,
 };
 
 /// What the robot's own motors are doing (from its joint and wheel feedback or commands).
@@ -87,8 +87,14 @@ pub struct Sound {
 pub enum Event {
     Sound(Sound),
     /// Once per accepted block: mean |x| of each channel (L, R, C, T), fraction of full scale.
-    Level { t: f64, mean_abs: [f64; CHANNELS] },
-    Refused { t: f64, reason: Refusal },
+    Level {
+        t: f64,
+        mean_abs: [f64; CHANNELS],
+    },
+    Refused {
+        t: f64,
+        reason: Refusal,
+    },
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -229,7 +235,7 @@ impl Hearing {
         let mut constant = [None; CHANNELS];
         for c in 0..CHANNELS {
             let ch = &samples[c * BLOCK_SAMPLES..(c + 1) * BLOCK_SAMPLES];
-            let sat = ch.iter().filter(|&&x| x >= i16::MAX || x == i16::MIN).count();
+            let sat = ch.iter().filter(|&&x| x == i16::MAX || x == i16::MIN).count();
             let fraction = sat as f64 / BLOCK_SAMPLES as f64;
             if fraction > self.cfg.max_saturated_fraction {
                 return Err(Refusal::Saturated { channel: c, fraction });
@@ -380,8 +386,8 @@ impl Hearing {
             score_b += self.cross.grid_max(tb - 0.75, tb + 0.75, 0.25).1;
         }
         let (score_f, score_b) = (score_f / pairs.len() as f64, score_b / pairs.len() as f64);
-        let resolved = separation >= self.cfg.front_back_min_separation
-            && (score_f - score_b).abs() >= self.cfg.front_back_margin;
+        let resolved =
+            separation >= self.cfg.front_back_min_separation && (score_f - score_b).abs() >= self.cfg.front_back_margin;
         let azimuth = if resolved && score_b > score_f { back } else { front };
 
         let signal_share = (1.0 - p.background / pw.max(1e-30)).clamp(0.0, 1.0);

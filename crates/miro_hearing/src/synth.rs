@@ -235,7 +235,8 @@ mod tests {
         let pose = RobotPose::default();
         let src = Source::noise_burst(pose.point_at(PI / 2.0, 0.3, 0.26), 0.0, 0.1, 3000.0, 3);
         let x = s.block(&[src], &pose);
-        let e = |c: usize| x[c * BLOCK_SAMPLES..(c + 1) * BLOCK_SAMPLES].iter().map(|&v| (v as f64).powi(2)).sum::<f64>();
+        let e =
+            |c: usize| x[c * BLOCK_SAMPLES..(c + 1) * BLOCK_SAMPLES].iter().map(|&v| (v as f64).powi(2)).sum::<f64>();
         assert!(e(LEFT) > 1.2 * e(RIGHT), "{} {}", e(LEFT), e(RIGHT));
         // The first sample the left ear hears comes before the right ear's.
         let first = |c: usize| x[c * BLOCK_SAMPLES..(c + 1) * BLOCK_SAMPLES].iter().position(|&v| v.abs() > 50);
