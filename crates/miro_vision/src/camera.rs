@@ -183,7 +183,7 @@ impl CameraModel {
     /// None if the camera cannot image it (behind the camera, or the camera inside the ball).
     pub fn project_ball(&self, p: [f64; 3], diameter_m: f64) -> Option<([f64; 2], f64)> {
         let dist = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        if !(dist > diameter_m / 2.0) {
+        if dist.is_nan() || dist <= diameter_m / 2.0 {
             return None;
         }
         let centre = self.project(p)?;

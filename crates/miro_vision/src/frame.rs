@@ -151,7 +151,10 @@ pub fn encode_jpeg(img: &RgbImage, quality: u8) -> Result<Vec<u8>, FrameError> {
 }
 
 /// Checks the bytes (size, SOI and EOI markers) and reads the header; refuses sizes over the limits.
-fn open<'a>(bytes: &'a [u8], limits: &FrameLimits) -> Result<(u32, u32, JpegDecoder<ZCursor<&'a [u8]>>), FrameError> {
+/// A decoder whose header has been read, with the frame's width and height.
+type Opened<'a> = (u32, u32, JpegDecoder<ZCursor<&'a [u8]>>);
+
+fn open<'a>(bytes: &'a [u8], limits: &FrameLimits) -> Result<Opened<'a>, FrameError> {
     if bytes.is_empty() {
         return Err(FrameError::Empty);
     }
