@@ -16,6 +16,8 @@
 //! while turning to or facing a heard sound, `detecting_face` only while a face is held;
 //! searching, scanning, listening, play and the dock are `inactive`.
 
+use std::collections::VecDeque;
+
 use miro_rl_core::config::{check_range, join, ConfigError, Validate};
 use miro_rl_core::engagement::MotionState;
 use serde::{Deserialize, Serialize};
@@ -24,10 +26,42 @@ use strum::{EnumIter, IntoStaticStr};
 use crate::behaviour::{Behaviour, Command, DockConfig, Pose};
 use crate::limits::{illum_word, COSMETIC_DEFAULT, JOINT_DEFAULT, JOINT_MAX, JOINT_MIN};
 use crate::percept::{
-    body_bearing, wrap, BadInput, BallPercept, CliffReading, FacePercept, JointReading, OdomReading, SonarReading,
-    SoundPercept,
+    body_bearing, wrap, BadInput, BallPercept, Camera, CliffReading, FacePercept, JointReading, OdomReading,
+    SonarReading, SoundPercept,
 };
 use crate::safety::{Safety, SafetyConfig, SafetyEvent};
+
+/// Readings kept for placing percepts in time (about a second at 50 Hz).
+const HISTORY: usize = 64;
+
+/// Appends a reading in stamp order; a stamp going backwards (a clock reset) starts afresh.
+fn remember<T>(h: &mut VecDeque<T>, r: T, t: f64, stamp: impl Fn(&T) -> f64) {
+    match h.back().map(&stamp) {
+        Some(last) if t == last => {
+            h.pop_back();
+        }
+        Some(last) if t < last => h.clear(),
+        _ => {}
+    }
+    if h.len() == HISTORY {
+        h.pop_front();
+    }
+    h.push_back(r);
+}
+
+/// The two readings either side of stamp `t` and how far between them `t` is (0..1). A stamp
+/// within 50 ms after the newest reading uses the newest; outside the history: `None`.
+fn bracket<T>(h: &VecDeque<T>, t: f64, stamp: impl Fn(&T) -> f64) -> Option<(&T, &T, f64)> {
+    let last = h.back()?;
+    if t >= stamp(last) {
+        return (t - stamp(last) <= 0.05).then_some((last, last, 0.0));
+    }
+    let i = h.iter().rposition(|r| stamp(r) <= t)?;
+    let (a, b) = (&h[i], &h[i + 1]);
+    let span = stamp(b) - stamp(a);
+    let f = if span > 0.0 { ((t - stamp(a)) / span).clamp(0.0, 1.0) } else { 0.0 };
+    Some((a, b, f))
+}
 
 /// One frame for MiRo-E's control topics, inside the limits.
 pub type ControlFrame = Command;
@@ -550,6 +584,10 @@ pub struct Controller {
     run: Run,
     pose: Option<OdomReading>,
     joints: Option<(JointReading, f64)>,
+    /// Recent odometry and joint readings by their own stamps, to place a percept where the
+    /// robot and its head were when the image or sound was taken.
+    odom_history: VecDeque<OdomReading>,
+    joint_history: VecDeque<JointReading>,
     commanded: [f64; 4],
     ball: Option<Seen>,
     face: Option<Seen>,
@@ -571,6 +609,8 @@ impl Controller {
             run: Run::new(0.0),
             pose: None,
             joints: None,
+            odom_history: VecDeque::with_capacity(HISTORY),
+            joint_history: VecDeque::with_capacity(HISTORY),
             commanded: JOINT_DEFAULT,
             ball: None,
             face: None,
@@ -624,9 +664,13 @@ impl Controller {
             Input::Sound(p) => p.check().map(|_| self.hear(&p, now)),
             Input::Odom(o) => o.check().map(|_| {
                 self.pose = Some(o);
+                remember(&mut self.odom_history, o, o.t, |r| r.t);
                 self.safety.odometry(now);
             }),
-            Input::Joints(j) => j.check().map(|_| self.joints = Some((j, now))),
+            Input::Joints(j) => j.check().map(|_| {
+                self.joints = Some((j, now));
+                remember(&mut self.joint_history, j, j.t, |r| r.t);
+            }),
             Input::Cliff(c) => self.safety.cliff(c, now),
             Input::Sonar(s) => self.safety.sonar(s, now),
             Input::Tick => Ok(()),
@@ -693,13 +737,37 @@ impl Controller {
         }
     }
 
+    /// The odometry pose when the stamp `t` was taken, interpolated between readings; the
+    /// latest pose when `t` is not covered by the recent readings (another clock, or too old).
+    fn pose_at(&self, t: f64) -> (f64, f64, f64) {
+        let latest = (self.xy().0, self.xy().1, self.theta());
+        match bracket(&self.odom_history, t, |r| r.t) {
+            Some((a, b, f)) => (a.x + (b.x - a.x) * f, a.y + (b.y - a.y) * f, a.theta + wrap(b.theta - a.theta) * f),
+            None => latest,
+        }
+    }
+
+    /// The head's yaw when the stamp `t` was taken (as [`Self::pose_at`]; the yaw now otherwise).
+    fn yaw_at(&self, t: f64, now: f64) -> f64 {
+        let fresh = self.joints.is_some_and(|(_, at)| now - at <= self.cfg.head.joints_fresh);
+        match bracket(&self.joint_history, t, |r| r.t) {
+            Some((a, b, f)) if fresh => a.yaw + (b.yaw - a.yaw) * f,
+            _ => self.head_yaw(now),
+        }
+    }
+
+    /// The world direction of a bearing seen at stamp `t`, and where the cameras were then.
+    fn sighting(&self, camera: Camera, bearing: f64, t: f64, now: f64) -> (f64, (f64, f64)) {
+        let (x, y, theta) = self.pose_at(t);
+        let off = self.cfg.head.camera_offset;
+        let phi = theta + body_bearing(camera, bearing, self.yaw_at(t, now));
+        (phi, (x + off * theta.cos(), y + off * theta.sin()))
+    }
+
     fn see_ball(&mut self, p: &BallPercept, now: f64) {
-        let phi = self.theta() + body_bearing(p.camera, p.bearing, self.head_yaw(now));
+        let (phi, (cx, cy)) = self.sighting(p.camera, p.bearing, p.t, now);
         let target = match p.range_m {
-            Some(r) => {
-                let (cx, cy) = self.camera_point();
-                Target::Point { x: cx + r * phi.cos(), y: cy + r * phi.sin() }
-            }
+            Some(r) => Target::Point { x: cx + r * phi.cos(), y: cy + r * phi.sin() },
             None => Target::Direction(wrap(phi)),
         };
         self.ball = Some(Seen { target, at: now, id: String::new(), size: 0.0 });
@@ -713,7 +781,7 @@ impl Controller {
                 return;
             }
         }
-        let phi = self.theta() + body_bearing(p.camera, p.bearing, self.head_yaw(now));
+        let (phi, _) = self.sighting(p.camera, p.bearing, p.t, now);
         self.face = Some(Seen { target: Target::Direction(wrap(phi)), at: now, id: p.id.clone(), size: p.size });
     }
 
@@ -721,7 +789,8 @@ impl Controller {
         if p.confidence < self.cfg.sound.min_confidence {
             return;
         }
-        let phi = wrap(self.theta() + p.azimuth + self.head_yaw(now));
+        let (_, _, theta) = self.pose_at(p.t);
+        let phi = wrap(theta + p.azimuth + self.yaw_at(p.t, now));
         self.sound = Some((phi, now));
         if self.behaviour == Behaviour::RespondToSound {
             self.run.settled_since = None;

@@ -31,6 +31,11 @@ struct Rig {
     last: Option<Command>,
     /// A broken cliff sensor that always reports floor (for the control experiment).
     blind_cliff: bool,
+    /// Percepts reach the controller this long after they were taken (stamped when taken).
+    latency: f64,
+    /// Added to percept stamps: a percept on another clock than the readings.
+    stamp_offset: f64,
+    queue: Vec<(f64, Input)>,
 }
 
 impl Rig {
@@ -47,6 +52,9 @@ impl Rig {
             events: vec![],
             last: None,
             blind_cliff: false,
+            latency: 0.0,
+            stamp_offset: 0.0,
+            queue: vec![],
         }
     }
 
@@ -54,6 +62,21 @@ impl Rig {
         let mut ev = vec![];
         self.ctl.handle(input, self.t, &mut ev);
         self.events.extend(ev.into_iter().map(|e| (self.t, e)));
+    }
+
+    /// A percept taken now, delivered after `latency`.
+    fn send(&mut self, i: Input) {
+        if self.latency > 0.0 {
+            self.queue.push((self.t + self.latency, i));
+        } else {
+            self.handle(i);
+        }
+    }
+
+    /// A sound from `(x, y)` now (delivered after `latency`).
+    fn sound(&mut self, x: f64, y: f64) {
+        let s = self.sim.sound_from(x, y, self.t + self.stamp_offset);
+        self.send(Input::Sound(s));
     }
 
     fn set(&mut self, b: Behaviour) {
@@ -77,12 +100,18 @@ impl Rig {
             self.handle(Input::Sonar(self.sim.sonar(t)));
         }
         if self.tick % self.camera_every == 0 {
-            if let Some(b) = self.sim.ball_percept(t, &mut self.rng) {
-                self.handle(Input::Ball(b));
+            let ts = t + self.stamp_offset;
+            if let Some(b) = self.sim.ball_percept(ts, &mut self.rng) {
+                self.send(Input::Ball(b));
             }
-            if let Some(f) = self.sim.face_percept(t, &mut self.rng) {
-                self.handle(Input::Face(f));
+            if let Some(f) = self.sim.face_percept(ts, &mut self.rng) {
+                self.send(Input::Face(f));
             }
+        }
+        let (due, later): (Vec<_>, Vec<_>) = self.queue.drain(..).partition(|(at, _)| *at <= t + 1e-9);
+        self.queue = later;
+        for (_, i) in due {
+            self.handle(i);
         }
         self.handle(Input::Tick);
         let c = self.ctl.control(t);
@@ -293,6 +322,35 @@ fn a_new_sound_turns_the_robot_again_and_a_faint_one_does_not() {
     let faced =
         rig.outcomes().iter().filter(|o| o.1 == success(Behaviour::RespondToSound, Success::FacedSound)).count();
     assert_eq!(faced, 2);
+}
+
+#[test]
+fn late_percepts_are_placed_where_the_robot_was_when_they_were_taken() {
+    // The hearing node reports a sound 0.25 s after it happened, while the robot is still
+    // turning fast towards an earlier one: its head-relative azimuth is turned into a world
+    // direction with the pose and head yaw at the sound's stamp, not the ones at arrival.
+    let mut errors = vec![];
+    for offset in [0.0, 1000.0] {
+        let mut rig = Rig::new(ControllerConfig::default(), Pose::default());
+        rig.latency = 0.25;
+        rig.stamp_offset = offset;
+        // Odometry and joints carry the same stamps as the percepts (one clock) unless offset.
+        rig.set(Behaviour::RespondToSound);
+        rig.run(0.2, |_, _| {});
+        rig.sound(0.0, 2.0);
+        rig.run(0.45, |_, _| {});
+        assert!(rig.sim.angular > 1.0, "turning fast when the second sound happens");
+        rig.sound(2.0, -1.2);
+        rig.run(5.0, |_, _| {});
+        errors.push(rig.sim.bearing_to(2.0, -1.2).0.abs());
+    }
+    println!(
+        "facing error with stamps matched: {:.1} deg; on another clock: {:.1} deg",
+        errors[0] / DEG,
+        errors[1] / DEG
+    );
+    assert!(errors[0] < 5.0 * DEG, "{} deg", errors[0] / DEG);
+    assert!(errors[1] > 2.0 * errors[0] + 5.0 * DEG, "the test shows what the compensation does: {errors:?}");
 }
 
 #[test]
