@@ -7,6 +7,7 @@
 //! - [`percept`]: ball, face and sound percepts and the sensor readings the controller uses.
 //! - [`safety`]: cliff, sonar and stale-stream gating applied last to every control frame.
 //! - [`controller`]: the closed-loop behaviours (`handle` / `deadline` / `control`).
+//! - [`view`]: where the head cameras are and point; where the mock's person and ball lie in them.
 //! - [`sim`]: a tiny kinematic world that closes the controller's loop in tests and benches.
 
 pub mod behaviour;
@@ -16,4 +17,5 @@ pub mod percept;
 pub mod safety;
 pub mod sim;
 pub mod touch;
+pub mod view;
 pub mod world;
