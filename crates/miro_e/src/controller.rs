@@ -1186,3 +1186,31 @@ impl Controller {
         frame
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn readings_are_found_by_their_stamps() {
+        let mut h = VecDeque::new();
+        for t in [1.0, 1.02, 1.04] {
+            remember(&mut h, (t, 10.0 * t), t, |r| r.0);
+        }
+        let (a, b, f) = bracket(&h, 1.03, |r| r.0).unwrap();
+        assert_eq!((a.0, b.0), (1.02, 1.04));
+        assert!((f - 0.5).abs() < 1e-9);
+        assert!(bracket(&h, 0.9, |r| r.0).is_none(), "older than the history");
+        assert_eq!(bracket(&h, 1.08, |r| r.0).map(|x| x.0 .0), Some(1.04), "just after the newest");
+        assert!(bracket(&h, 2.0, |r| r.0).is_none(), "another clock");
+        // A repeated stamp replaces; a stamp going back (a clock reset) starts afresh.
+        remember(&mut h, (1.04, 0.0), 1.04, |r| r.0);
+        assert_eq!((h.len(), h.back().unwrap().1), (3, 0.0));
+        remember(&mut h, (0.5, 0.0), 0.5, |r| r.0);
+        assert_eq!(h.len(), 1);
+        for i in 0..200 {
+            remember(&mut h, (1.0 + f64::from(i), 0.0), 1.0 + f64::from(i), |r| r.0);
+        }
+        assert_eq!(h.len(), HISTORY);
+    }
+}

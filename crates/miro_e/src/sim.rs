@@ -9,6 +9,7 @@
 //! the body at `cliff_sensors`.
 
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 
 use crate::behaviour::{Command, Pose};
 use crate::limits::{clamp_joints, clip_velocity, JOINT_DEFAULT};
@@ -18,11 +19,14 @@ use crate::percept::{
 };
 
 /// A moving point: a ball on the floor or a person's face.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Mover {
     pub x: f64,
     pub y: f64,
+    #[serde(default)]
     pub vx: f64,
+    #[serde(default)]
     pub vy: f64,
 }
 
@@ -33,7 +37,8 @@ impl Mover {
 }
 
 /// A table edge: the floor ends on the line through `(x, y)`; beyond is where `(p - a) . n > 0`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Edge {
     pub x: f64,
     pub y: f64,
@@ -50,7 +55,8 @@ impl Edge {
 }
 
 /// A round obstacle (a box, a chair leg) the sonar sees.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Obstacle {
     pub x: f64,
     pub y: f64,
@@ -58,7 +64,8 @@ pub struct Obstacle {
 }
 
 /// A wall segment.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Wall {
     pub x0: f64,
     pub y0: f64,
@@ -66,7 +73,8 @@ pub struct Wall {
     pub y1: f64,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
     /// Cameras and sonar this far ahead of the wheel axis, metres.
     pub camera_offset: f64,
@@ -358,5 +366,11 @@ mod tests {
         assert_eq!(sim.cliff(0.0).left, 0.0);
         assert!((sim.sensor_beyond()[0] - 0.01).abs() < 1e-12);
         assert!((sim.centre_beyond() + 0.1).abs() < 1e-12);
+        // The world can be written in a config file.
+        let e: Edge = serde_yaml::from_str("{x: 0.6, y: 0, nx: 1, ny: 0}").unwrap();
+        assert!((e.beyond(0.7, 3.0) - 0.1).abs() < 1e-12);
+        let c: SimConfig = serde_yaml::from_str("floor_level: 0.7\n").unwrap();
+        assert_eq!((c.floor_level, c.camera_offset), (0.7, 0.1));
+        assert!(serde_yaml::from_str::<Mover>("{x: 1, y: 2}").is_ok());
     }
 }
