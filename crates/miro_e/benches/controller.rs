@@ -65,22 +65,32 @@ fn run(b: Behaviour, ticks: u64) -> (Duration, u64) {
 }
 
 fn main() {
-    let ticks = 200_000;
+    // Best of 5 repetitions: the machine is shared, the minimum is the cost without interference.
+    let (ticks, reps) = (40_000, 5);
     println!("miro_e controller: cost per 50 Hz control tick (all of one tick's inputs handled, then control)");
+    println!("best of {reps} x {ticks} ticks; median in brackets");
     println!(
-        "{:<18} {:>10} {:>12} {:>14} {:>16}",
-        "behaviour", "ns/tick", "inputs/tick", "% core @50Hz", "Pi 3B+ est. %"
+        "{:<18} {:>10} {:>10} {:>12} {:>14} {:>16}",
+        "behaviour", "ns/tick", "(median)", "inputs/tick", "% core @50Hz", "Pi 3B+ est. %"
     );
     for b in Behaviour::ALL {
         run(b, 5_000); // warm up
-        let (spent, inputs) = run(b, ticks);
-        let ns = spent.as_nanos() as f64 / ticks as f64;
-        let share = ns * 50.0 / 1e9 * 100.0;
+        let mut ns = vec![];
+        let mut per = 0.0;
+        for _ in 0..reps {
+            let (spent, inputs) = run(b, ticks);
+            ns.push(spent.as_nanos() as f64 / ticks as f64);
+            per = inputs as f64 / ticks as f64;
+        }
+        ns.sort_by(f64::total_cmp);
+        let best = ns[0];
+        let share = best * 50.0 / 1e9 * 100.0;
         println!(
-            "{:<18} {:>10.0} {:>12.2} {:>14.4} {:>9.3}-{:.3}",
+            "{:<18} {:>10.0} {:>10.0} {:>12.2} {:>14.4} {:>9.3}-{:.3}",
             b.label(),
-            ns,
-            inputs as f64 / ticks as f64,
+            best,
+            ns[reps / 2],
+            per,
             share,
             share * 10.0,
             share * 20.0
