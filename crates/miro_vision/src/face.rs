@@ -249,11 +249,66 @@ pub fn detection_image(image: &RgbImage, detect_width: u32) -> (GrayImage, f32) 
     (imageops::resize(&grey, detect_width, dh, imageops::FilterType::Triangle), scale)
 }
 
-impl FaceDetect for FaceDetector {
-    fn detect(&mut self, image: &RgbImage) -> Vec<Detection> {
-        let (grey, scale) = detection_image(image, self.cfg.detect_width);
+impl FaceDetector {
+    /// Detects on a copy of `image` scaled down to `detect_width` (instead of the configured width).
+    pub fn detect_at(&mut self, image: &RgbImage, detect_width: u32) -> Vec<Detection> {
+        let (grey, scale) = detection_image(image, detect_width.max(1));
         let (w, h) = image.dimensions();
         self.detect_grey(&grey, scale).into_iter().filter(|d| d.bbox.is_valid_in(w, h)).collect()
+    }
+
+    /// Detects in a still photo (any size or orientation): at [`PHOTO_DETECT_SIDE`] px on the
+    /// longer side.
+    pub fn detect_photo(&mut self, image: &RgbImage) -> Vec<Detection> {
+        let (w, h) = image.dimensions();
+        let width = if w.max(h) > PHOTO_DETECT_SIDE {
+            (w as u64 * PHOTO_DETECT_SIDE as u64 / w.max(h) as u64) as u32
+        } else {
+            w
+        };
+        self.detect_at(image, width)
+    }
+}
+
+/// The longer side, in pixels, at which [`FaceDetector::detect_photo`] looks for faces.
+pub const PHOTO_DETECT_SIDE: u32 = 640;
+
+impl FaceDetect for FaceDetector {
+    fn detect(&mut self, image: &RgbImage) -> Vec<Detection> {
+        let width = self.cfg.detect_width;
+        self.detect_at(image, width)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PhotoError {
+    #[error("not a JPEG or PNG file")]
+    UnknownFormat,
+    #[error(transparent)]
+    Jpeg(#[from] crate::frame::FrameError),
+    #[error("PNG: {0}")]
+    Png(String),
+}
+
+/// Decodes a photo (JPEG or PNG, up to 8192x8192) for enrollment or identification. JPEG goes
+/// through [`crate::frame::decode_jpeg`], the decoder camera frames use: landmarks and embeddings
+/// shift with the decoder, so photos and frames must be decoded alike.
+pub fn decode_photo(bytes: &[u8]) -> Result<RgbImage, PhotoError> {
+    if bytes.starts_with(&[0xFF, 0xD8]) {
+        let limits = crate::frame::FrameLimits { max_width: 8192, max_height: 8192, max_bytes: 64 << 20 };
+        Ok(crate::frame::decode_jpeg(bytes, &limits)?)
+    } else if bytes.starts_with(b"\x89PNG") {
+        let (w, h) = image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png)
+            .into_dimensions()
+            .map_err(|e| PhotoError::Png(e.to_string()))?;
+        if w > 8192 || h > 8192 {
+            return Err(PhotoError::Png(format!("{w}x{h} is larger than 8192x8192")));
+        }
+        image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
+            .map(|i| i.to_rgb8())
+            .map_err(|e| PhotoError::Png(e.to_string()))
+    } else {
+        Err(PhotoError::UnknownFormat)
     }
 }
 
@@ -376,6 +431,21 @@ mod tests {
         assert_eq!((g.width(), g.height(), s), (320, 180, 2.0));
         let (g, s) = detection_image(&RgbImage::new(200, 100), 320);
         assert_eq!((g.width(), g.height(), s), (200, 100, 1.0));
+    }
+
+    #[test]
+    fn photos_decode_or_are_refused() {
+        let img = RgbImage::from_pixel(40, 30, image::Rgb([200, 10, 10]));
+        let mut png = Vec::new();
+        image::DynamicImage::ImageRgb8(img.clone())
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        assert_eq!(decode_photo(&png).unwrap(), img);
+        let jpeg = crate::frame::encode_jpeg(&img, 90).unwrap();
+        assert_eq!(decode_photo(&jpeg).unwrap().dimensions(), (40, 30));
+        assert!(matches!(decode_photo(b"GIF89a"), Err(PhotoError::UnknownFormat)));
+        assert!(decode_photo(&jpeg[..jpeg.len() / 2]).is_err());
+        assert!(decode_photo(&png[..png.len() / 2]).is_err());
     }
 
     #[test]
