@@ -99,7 +99,16 @@ impl Gcc {
             let y = self.spectra[b][k];
             let g = Complex::new(x.re as f64, x.im as f64) * Complex::new(y.re as f64, -y.im as f64);
             let m = g.norm();
-            let w = if m > 1e-30 { g / m.powf(self.beta) } else { Complex::new(0.0, 0.0) };
+            let scale = if m <= 1e-30 {
+                0.0
+            } else if self.beta == 0.5 {
+                1.0 / m.sqrt()
+            } else if self.beta == 1.0 {
+                1.0 / m
+            } else {
+                m.powf(-self.beta)
+            };
+            let w = g * scale;
             norm += w.norm();
             out.psi.push(w);
         }
@@ -113,17 +122,27 @@ impl CrossSpectrum {
         if self.norm <= 0.0 {
             return 0.0;
         }
+        // exp(i w k) by recurrence, in four interleaved lanes so the multiplications pipeline.
         let w = TAU * tau / self.n as f64;
-        let (s0, c0) = (w * self.k_lo as f64).sin_cos();
-        let (s1, c1) = w.sin_cos();
-        let mut z = Complex::new(c0, s0);
-        let step = Complex::new(c1, s1);
-        let mut sum = 0.0;
-        for p in &self.psi {
-            sum += p.re * z.re - p.im * z.im;
-            z *= step;
+        let rot = |k: f64| {
+            let (s, c) = (w * k).sin_cos();
+            Complex::new(c, s)
+        };
+        let k0 = self.k_lo as f64;
+        let mut z = [rot(k0), rot(k0 + 1.0), rot(k0 + 2.0), rot(k0 + 3.0)];
+        let step = rot(4.0);
+        let mut sum = [0.0; 4];
+        let mut chunks = self.psi.chunks_exact(4);
+        for c in &mut chunks {
+            for l in 0..4 {
+                sum[l] += c[l].re * z[l].re - c[l].im * z[l].im;
+                z[l] *= step;
+            }
         }
-        sum / self.norm
+        for (l, p) in chunks.remainder().iter().enumerate() {
+            sum[l] += p.re * z[l].re - p.im * z[l].im;
+        }
+        (sum[0] + sum[1] + sum[2] + sum[3]) / self.norm
     }
 
     /// The highest value on a grid of `step` over `[lo, hi]`: (lag, value).
@@ -144,9 +163,10 @@ impl CrossSpectrum {
     /// where `second` is the highest other local maximum at least one sample away (or 0).
     pub fn peak(&self, max_lag: f64, refine: crate::config::Refine, upsample: u32) -> (f64, f64, f64) {
         use crate::config::Refine;
+        // Half a sample is fine enough to land in the main lobe (about 3 samples wide at 7 kHz).
         let coarse_step = match refine {
             Refine::Parabolic => 1.0,
-            Refine::Upsampled => 0.25,
+            Refine::Upsampled => 0.5,
         };
         let lim = match refine {
             Refine::Parabolic => max_lag.ceil(),
