@@ -38,11 +38,12 @@ pub enum GalleryError {
     WrongSize { id: String, index: usize, got: usize, expected: usize },
     #[error("person {id:?}, embedding {index}: a value is not finite")]
     NotFinite { id: String, index: usize },
+    #[error("checksum {found:?} does not match the content ({computed}): the file is damaged or cut short")]
+    Checksum { found: String, computed: String },
 }
 
 /// Enrolled people and the model their embeddings come from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Gallery {
     pub schema: String,
     pub version: u32,
@@ -54,6 +55,55 @@ pub struct Gallery {
     pub threshold: f32,
     /// Person id -> that person's embeddings (one or more).
     pub persons: BTreeMap<String, Vec<Embedding>>,
+}
+
+/// The file form: the gallery plus a checksum of its persons and embeddings, so that a file cut
+/// short (which can still be valid YAML) is refused instead of silently losing people.
+#[derive(Serialize)]
+struct FileOut<'a> {
+    schema: &'a str,
+    version: u32,
+    model: &'a str,
+    metric: Metric,
+    dims: usize,
+    threshold: f32,
+    checksum: String,
+    persons: &'a BTreeMap<String, Vec<Embedding>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileIn {
+    schema: String,
+    version: u32,
+    model: String,
+    metric: Metric,
+    dims: usize,
+    threshold: f32,
+    checksum: String,
+    persons: BTreeMap<String, Vec<Embedding>>,
+}
+
+/// FNV-1a (64 bit) over the ids and the embeddings' bits, as 16 hex digits.
+fn checksum(persons: &BTreeMap<String, Vec<Embedding>>) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= *b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for (id, embs) in persons {
+        eat(id.as_bytes());
+        eat(&[0]);
+        for e in embs {
+            for v in &e.0 {
+                eat(&v.to_bits().to_le_bytes());
+            }
+            eat(&[0xff]);
+        }
+    }
+    format!("{h:016x}")
 }
 
 /// The verdict on one face.
@@ -100,15 +150,38 @@ impl Gallery {
         }
     }
 
-    /// Parses and validates the file form.
+    /// Parses and validates the file form (including its checksum).
     pub fn from_yaml(text: &str) -> Result<Self, GalleryError> {
-        let g: Gallery = serde_yaml::from_str(text).map_err(|e| GalleryError::Parse(e.to_string()))?;
+        let f: FileIn = serde_yaml::from_str(text).map_err(|e| GalleryError::Parse(e.to_string()))?;
+        let g = Gallery {
+            schema: f.schema,
+            version: f.version,
+            model: f.model,
+            metric: f.metric,
+            dims: f.dims,
+            threshold: f.threshold,
+            persons: f.persons,
+        };
         g.validate()?;
+        let sum = checksum(&g.persons);
+        if f.checksum != sum {
+            return Err(GalleryError::Checksum { found: f.checksum, computed: sum });
+        }
         Ok(g)
     }
 
     pub fn to_yaml(&self) -> String {
-        serde_yaml::to_string(self).expect("a gallery always serialises")
+        let f = FileOut {
+            schema: &self.schema,
+            version: self.version,
+            model: &self.model,
+            metric: self.metric,
+            dims: self.dims,
+            threshold: self.threshold,
+            checksum: checksum(&self.persons),
+            persons: &self.persons,
+        };
+        serde_yaml::to_string(&f).expect("a gallery always serialises")
     }
 
     /// Checks schema, version, threshold, dims, person ids and every embedding.
@@ -287,6 +360,13 @@ mod tests {
         assert!(matches!(bad("alice:", "_x:"), GalleryError::PersonId { .. }));
         assert!(matches!(bad("schema:", "colour: red\nschema:"), GalleryError::Parse(_)));
         assert!(Gallery::from_yaml(&text[..text.len() / 2]).is_err());
+        // Cut after a whole embedding, or with a number cut short: still YAML, refused by the checksum.
+        let mut g2 = g.clone();
+        g2.enroll("bob", vec![e(0.5, 0.25)]).unwrap();
+        let text2 = g2.to_yaml();
+        let cut = text2.find("bob:").unwrap();
+        assert!(matches!(Gallery::from_yaml(&text2[..cut]), Err(GalleryError::Checksum { .. })));
+        assert!(matches!(Gallery::from_yaml(&text2.replace("0.125", "0.12")), Err(GalleryError::Checksum { .. })));
         assert!(matches!(Gallery::from_yaml(""), Err(GalleryError::Parse(_))));
     }
 }
