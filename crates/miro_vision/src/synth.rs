@@ -102,41 +102,49 @@ fn noise(seed: u64, a: u64, b: u64) -> f32 {
 
 fn draw_background(img: &mut RgbImage, bg: &Background) {
     let (w, h) = img.dimensions();
+    let (wu, hu) = (w as usize, h as usize);
     let cell = bg.blotch_px.max(2.0);
     let gw = (w as f32 / cell).ceil() as usize + 2;
     let gh = (h as f32 / cell).ceil() as usize + 2;
-    // Value-noise grid: one value per node for brightness and one for a slight hue shift.
+    // Value-noise grid: one value per node for brightness and one for a slight warm/cool shift.
     let grid: Vec<[f32; 2]> =
         (0..gw * gh).map(|i| [noise(bg.seed, i as u64, 1), noise(bg.seed, i as u64, 2)]).collect();
     let c = bg.corners.map(|c| c.map(|v| v as f32));
     let fw = (w.max(2) - 1) as f32;
     let fh = (h.max(2) - 1) as f32;
     let smooth = |t: f32| t * t * (3.0 - 2.0 * t);
-    for y in 0..h {
+    // Per column: grid index and weight, and the left-right gradient weight.
+    let cols: Vec<(usize, f32, f32)> = (0..wu)
+        .map(|x| {
+            let gx = x as f32 / cell;
+            (gx as usize, smooth(gx.fract()), x as f32 / fw)
+        })
+        .collect();
+    let grain_seed = bg.seed ^ 0xA5A5;
+    let buf: &mut [u8] = img;
+    for y in 0..hu {
         let v = y as f32 / fh;
         let gy = y as f32 / cell;
         let (iy, ty) = (gy as usize, smooth(gy.fract()));
-        for x in 0..w {
-            let u = x as f32 / fw;
-            let gx = x as f32 / cell;
-            let (ix, tx) = (gx as usize, smooth(gx.fract()));
-            let at = |i: usize, j: usize, k: usize| grid[j * gw + i][k];
-            let blob = |k| {
-                let top = at(ix, iy, k) * (1.0 - tx) + at(ix + 1, iy, k) * tx;
-                let bot = at(ix, iy + 1, k) * (1.0 - tx) + at(ix + 1, iy + 1, k) * tx;
+        let (row0, row1) = (&grid[iy * gw..(iy + 1) * gw], &grid[(iy + 1) * gw..(iy + 2) * gw]);
+        let left: [f32; 3] = std::array::from_fn(|k| c[0][k] * (1.0 - v) + c[2][k] * v);
+        let right: [f32; 3] = std::array::from_fn(|k| c[1][k] * (1.0 - v) + c[3][k] * v);
+        let out = &mut buf[y * wu * 3..(y + 1) * wu * 3];
+        for (x, &(ix, tx, u)) in cols.iter().enumerate() {
+            let blob = |k: usize| {
+                let top = row0[ix][k] * (1.0 - tx) + row0[ix + 1][k] * tx;
+                let bot = row1[ix][k] * (1.0 - tx) + row1[ix + 1][k] * tx;
                 top * (1.0 - ty) + bot * ty
             };
-            let (b0, b1) = (blob(0), blob(1));
-            let grain = noise(bg.seed ^ 0xA5A5, x as u64, y as u64) * bg.grain;
-            let mut px = [0u8; 3];
-            for (ch, out) in px.iter_mut().enumerate() {
-                let base =
-                    (c[0][ch] * (1.0 - u) + c[1][ch] * u) * (1.0 - v) + (c[2][ch] * (1.0 - u) + c[3][ch] * u) * v;
-                // The hue shift warms or cools (red up, blue down, or the reverse) by a third of the blotch.
-                let shift = b1 * bg.blotch / 3.0 * [1.0, 0.0, -1.0][ch];
-                *out = (base + b0 * bg.blotch + shift + grain).round().clamp(0.0, 255.0) as u8;
+            let bright = blob(0) * bg.blotch + noise(grain_seed, x as u64, y as u64) * bg.grain;
+            let shift = blob(1) * bg.blotch / 3.0;
+            let px = &mut out[x * 3..x * 3 + 3];
+            for k in 0..3 {
+                let base = left[k] * (1.0 - u) + right[k] * u;
+                // Warm or cool: red up and blue down, or the reverse.
+                let warm = [shift, 0.0, -shift][k];
+                px[k] = (base + bright + warm).round().clamp(0.0, 255.0) as u8;
             }
-            img.put_pixel(x, y, Rgb(px));
         }
     }
 }
@@ -146,12 +154,27 @@ fn bilinear(photo: &RgbImage, x: f32, y: f32) -> [f32; 3] {
     let (w, h) = photo.dimensions();
     let x = x.clamp(0.0, (w - 1) as f32);
     let y = y.clamp(0.0, (h - 1) as f32);
-    let (x0, y0) = (x as u32, y as u32);
-    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (x0, y0) = (x as usize, y as usize);
+    let (x1, y1) = ((x0 + 1).min(w as usize - 1), (y0 + 1).min(h as usize - 1));
     let (tx, ty) = (x - x0 as f32, y - y0 as f32);
-    let p = |x, y| photo.get_pixel(x, y).0.map(|v| v as f32);
-    let (a, b, c, d) = (p(x0, y0), p(x1, y0), p(x0, y1), p(x1, y1));
-    std::array::from_fn(|k| (a[k] * (1.0 - tx) + b[k] * tx) * (1.0 - ty) + (c[k] * (1.0 - tx) + d[k] * tx) * ty)
+    let raw: &[u8] = photo.as_raw();
+    let stride = w as usize * 3;
+    let p = |x: usize, y: usize, k: usize| raw[y * stride + x * 3 + k] as f32;
+    std::array::from_fn(|k| {
+        (p(x0, y0, k) * (1.0 - tx) + p(x1, y0, k) * tx) * (1.0 - ty)
+            + (p(x0, y1, k) * (1.0 - tx) + p(x1, y1, k) * tx) * ty
+    })
+}
+
+/// Shrinks a photo (box average by an integer factor) so that it is at most `max_height` tall: render once per
+/// photo before pasting it many times, so that pasting a large photo small is cheap and does not alias.
+pub fn prepare_photo(photo: &RgbImage, max_height: u32) -> RgbImage {
+    let factor = photo.height().div_ceil(max_height.max(1));
+    if factor <= 1 {
+        photo.clone()
+    } else {
+        crate::frame::box_downscale(photo, factor)
+    }
 }
 
 fn paste_photo(img: &mut RgbImage, face: &FacePlacement) {
@@ -168,27 +191,36 @@ fn paste_photo(img: &mut RgbImage, face: &FacePlacement) {
     let xe = ((x0 + out_w).ceil().max(0.0) as u32).min(w);
     let ys = (y0.floor().max(0.0) as u32).min(h);
     let ye = ((y0 + face.height).ceil().max(0.0) as u32).min(h);
-    // When shrinking a lot, average a few bilinear taps (a cheap box prefilter) to avoid aliasing.
-    let taps = (1.0 / scale).clamp(1.0, 4.0).round() as u32;
+    // Shrinking by more than 1.5x: average 2x2 bilinear taps (a cheap prefilter; see `prepare_photo` for more).
+    let taps: u32 = if scale < 1.0 / 1.5 { 2 } else { 1 };
+    let off = |k: u32| ((k as f32 + 0.5) / taps as f32 - 0.5) / scale;
+    let n = (taps * taps) as f32;
+    let stride = w as usize * 3;
+    let buf: &mut [u8] = img;
     for y in ys..ye {
+        let fy = (y as f32 + 0.5 - y0) / scale - 0.5;
+        if fy < -0.5 || fy > ph as f32 - 0.5 {
+            continue;
+        }
         for x in xs..xe {
             // The frame pixel's centre in photo coordinates.
-            let (fx, fy) = ((x as f32 + 0.5 - x0) / scale - 0.5, (y as f32 + 0.5 - y0) / scale - 0.5);
-            if fx < -0.5 || fy < -0.5 || fx > pw as f32 - 0.5 || fy > ph as f32 - 0.5 {
+            let fx = (x as f32 + 0.5 - x0) / scale - 0.5;
+            if fx < -0.5 || fx > pw as f32 - 0.5 {
                 continue;
             }
             let mut acc = [0.0f32; 3];
             for j in 0..taps {
                 for i in 0..taps {
-                    let off = |k: u32| ((k as f32 + 0.5) / taps as f32 - 0.5) / scale;
                     let s = bilinear(face.photo, fx + off(i), fy + off(j));
                     for k in 0..3 {
                         acc[k] += s[k];
                     }
                 }
             }
-            let n = (taps * taps) as f32;
-            img.put_pixel(x, y, Rgb(acc.map(|v| (v / n).round().clamp(0.0, 255.0) as u8)));
+            let o = y as usize * stride + x as usize * 3;
+            for k in 0..3 {
+                buf[o + k] = (acc[k] / n).round().clamp(0.0, 255.0) as u8;
+            }
         }
     }
 }
