@@ -5,6 +5,7 @@
 //! - `camera`: MiRo-E's camera model: pixels to bearing/elevation, ball range from its known diameter.
 //! - `ball`: the ball detector (HSV threshold, morphology, connected components, circle fit).
 //! - `synth`: renders synthetic frames (face photos pasted at a box, a shaded ball) for the mock and tests.
+//! - `stage`: photos and balls placed in 3-D in front of a camera, projected into a `synth` scene.
 //! - `face`: face detection (rustface, its model embedded) and the `FaceEncoder` trait.
 //! - `gallery`: enrolled people's embeddings, matching with a threshold (`_guest` when no one matches).
 //! - `track`: face tracks across frames; recognition per new or unconfirmed track, identity smoothing.
@@ -16,5 +17,6 @@ pub mod face;
 pub mod frame;
 pub mod gallery;
 pub mod pipeline;
+pub mod stage;
 pub mod synth;
 pub mod track;
