@@ -1,6 +1,7 @@
 //! MiRo-E's eyes, sans-IO: no ROS, no files, no clock. Camera frames (JPEG bytes) come in, percepts
 //! (faces with tracks and identities, the ball with bearing and range) go out.
 //!
+//! - `annotate`: the debug picture (face boxes with names, the ball's circle).
 //! - `frame`: JPEG decode (at reduced scale where that is enough), format and size checks, JPEG encode.
 //! - `camera`: MiRo-E's camera model: pixels to bearing/elevation, ball range from its known diameter.
 //! - `ball`: the ball detector (HSV threshold, morphology, connected components, circle fit).
@@ -11,6 +12,7 @@
 //! - `track`: face tracks across frames; recognition per new or unconfirmed track, identity smoothing.
 //! - `pipeline`: `Vision::handle(input, now, &mut events)`: all of the above in one state machine.
 
+pub mod annotate;
 pub mod ball;
 pub mod camera;
 pub mod face;
