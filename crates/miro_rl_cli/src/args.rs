@@ -34,6 +34,9 @@ pub enum RawCommand {
     SimulateEngagement(RawSimulateEngagement),
     /// Print a table file readably (the file is only read).
     Inspect(RawInspect),
+    /// Sound: locate sound events in a 4-channel microphone WAV, or synthesise one.
+    #[command(subcommand)]
+    Sound(crate::commands::sound::RawSound),
 }
 
 #[derive(Debug, clap::Args)]
@@ -183,6 +186,7 @@ pub enum Args {
     SweepEnergy(SweepEnergy),
     SimulateEngagement(SimulateEngagement),
     Inspect(Inspect),
+    Sound(crate::commands::sound::SoundArgs),
 }
 
 /// The number of worker threads to use when none is asked for: every core.
@@ -242,6 +246,7 @@ impl Args {
                 json: r.json,
             }),
             RawCommand::Inspect(r) => Args::Inspect(Inspect { table: r.table, json: r.json }),
+            RawCommand::Sound(r) => Args::Sound(crate::commands::sound::SoundArgs::from_raw(r)?),
         })
     }
 }

@@ -23,6 +23,7 @@ pub fn execute(args: &Args, io: &mut commands::Io<'_>) -> error::Result<()> {
         Args::SweepEnergy(a) => commands::sweep::run(a, io),
         Args::SimulateEngagement(a) => commands::engagement::run(a, io),
         Args::Inspect(a) => commands::inspect::run(a, io),
+        Args::Sound(a) => commands::sound::run(a, io),
     }
 }
 

@@ -5,6 +5,7 @@
 pub mod energy;
 pub mod engagement;
 pub mod inspect;
+pub mod sound;
 pub mod sweep;
 
 use std::io::Write;
