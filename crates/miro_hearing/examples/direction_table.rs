@@ -2,7 +2,7 @@
 //! and true azimuth, for noise bursts, a voice-like tone and (when the file is there) speech.
 //!
 //! `cargo run -p miro_hearing --example direction_table --release [-- --trials N --kind noise|voice|speech|all
-//! --refine upsampled|parabolic --beta B --threshold-db T --min-confidence C --window W]`
+//! --refine upsampled|parabolic --beta B --threshold-db T --min-confidence C --window W --floor K]`
 
 use miro_hearing::eval::{front_back_possible, run, Kind, Tally, Trial};
 use miro_hearing::{HearingConfig, Refine};
@@ -30,6 +30,7 @@ fn main() {
     if let Some(v) = get("--window").and_then(|s| s.parse().ok()) {
         cfg.window = v;
     }
+    let floor: f64 = get("--floor").and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let mut kinds = Vec::new();
     if which == "all" || which == "noise" {
         kinds.push(("noise burst 150 ms", Kind::Noise));
@@ -55,6 +56,9 @@ fn main() {
         cfg.refine, cfg.window, cfg.band_low_hz, cfg.band_high_hz, cfg.phat_beta, cfg.onset_threshold_db,
         cfg.min_confidence, trials
     );
+    if floor > 0.0 {
+        println!("floor reflection coefficient {floor} (an image source below the floor)");
+    }
     for (name, kind) in &kinds {
         println!("\n## {name}: mean |azimuth error| in degrees (full azimuth, front/back included)");
         print!("{:>8}", "az\\SNR");
@@ -68,7 +72,8 @@ fn main() {
             for (j, &snr) in snrs.iter().enumerate() {
                 let mut cell = Tally::default();
                 for seed in 0..trials {
-                    let t = Trial::new(kind.clone(), az, snr, seed * 1000 + j as u64);
+                    let mut t = Trial::new(kind.clone(), az, snr, seed * 1000 + j as u64);
+                    t.floor_reflection = floor;
                     let o = run(&t, &cfg, NOISE_RMS);
                     cell.add(&t, &o);
                     if az.abs() <= 60.0 {

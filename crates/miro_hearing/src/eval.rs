@@ -28,12 +28,22 @@ pub struct Trial {
     /// Signal RMS over noise RMS at the microphones (dB).
     pub snr_db: f64,
     pub head_yaw: f64,
+    /// The floor's reflection coefficient in the synth (0: free field).
+    pub floor_reflection: f64,
     pub seed: u64,
 }
 
 impl Trial {
     pub fn new(kind: Kind, azimuth_deg: f64, snr_db: f64, seed: u64) -> Self {
-        Trial { kind, azimuth: azimuth_deg.to_radians(), distance: 1.5, snr_db, head_yaw: 0.0, seed }
+        Trial {
+            kind,
+            azimuth: azimuth_deg.to_radians(),
+            distance: 1.5,
+            snr_db,
+            head_yaw: 0.0,
+            floor_reflection: 0.0,
+            seed,
+        }
     }
 }
 
@@ -81,7 +91,7 @@ impl Outcome {
 
 /// Plays the trial's sound once (onset at 0.5 s after 0.5 s of background) and listens.
 pub fn run(trial: &Trial, cfg: &HearingConfig, noise_rms: f64) -> Outcome {
-    let synth_cfg = SynthConfig { noise_rms, ..SynthConfig::default() };
+    let synth_cfg = SynthConfig { noise_rms, floor_reflection: trial.floor_reflection, ..SynthConfig::default() };
     let ear_height = synth_cfg.mics.ear_height();
     let pose = RobotPose { head_yaw: trial.head_yaw, ..RobotPose::default() };
     let position = pose.point_at(trial.azimuth, trial.distance, ear_height);

@@ -25,11 +25,19 @@ pub struct SynthConfig {
     pub noise_rms: f64,
     pub speed_of_sound: f64,
     pub mics: MicArray,
+    /// Amplitude reflection coefficient of the floor (z = 0): each source also sounds from its
+    /// mirror image below the floor, this much weaker (0: free field; a hard floor is near 1).
+    pub floor_reflection: f64,
 }
 
 impl Default for SynthConfig {
     fn default() -> Self {
-        SynthConfig { noise_rms: 100.0, speed_of_sound: SPEED_OF_SOUND, mics: MicArray::miro_e() }
+        SynthConfig {
+            noise_rms: 100.0,
+            speed_of_sound: SPEED_OF_SOUND,
+            mics: MicArray::miro_e(),
+            floor_reflection: 0.0,
+        }
     }
 }
 
@@ -161,9 +169,15 @@ impl Synth {
             if t0 + (BLOCK_SAMPLES as i64) < first || t0 > last {
                 continue;
             }
-            for (m, mic) in mics.iter().enumerate().take(CHANNELS) {
-                let r = dist(*mic, src.position).max(0.05);
-                let gain = src.level / r;
+            let p = src.position;
+            let images = [(p, 1.0), ([p[0], p[1], -p[2]], self.cfg.floor_reflection)];
+            for (m, &(image, k)) in (0..CHANNELS).flat_map(|m| images.iter().map(move |im| (m, im))) {
+                let mic = &mics[m];
+                if k == 0.0 {
+                    continue;
+                }
+                let r = dist(*mic, image).max(0.05);
+                let gain = k * src.level / r;
                 // Signal index heard at stream sample n: n - start*fs - r/c*fs.
                 let offset = src.start * SAMPLE_RATE + r / self.cfg.speed_of_sound * SAMPLE_RATE;
                 let base_f = (t0 as f64 - offset).floor();
