@@ -133,3 +133,19 @@ fn the_upsampled_refinement_finds_the_ear_lag_closer_than_the_parabola() {
     assert!(e_up / n < 0.05, "upsampled {}", e_up / n);
     assert!(e_up < e_par, "upsampled {e_up} parabolic {e_par}");
 }
+
+#[test]
+fn a_reflecting_floor_does_not_spoil_the_direction() {
+    let cfg = HearingConfig::default();
+    for kind in [Kind::Noise, Kind::Samples(speech())] {
+        let mut t = Tally::default();
+        for az in [-60.0, -30.0, 0.0, 30.0, 60.0, 150.0, -120.0] {
+            let mut trial = Trial::new(kind.clone(), az, 20.0, 21);
+            trial.floor_reflection = 0.7;
+            let o = run(&trial, &cfg, NOISE_RMS);
+            t.add(&trial, &o);
+        }
+        assert_eq!(t.detected, t.trials);
+        assert!(t.mean_error < 5.0 && t.side_rate() >= 0.9, "{t:?}");
+    }
+}
