@@ -115,3 +115,21 @@ fn synth_refuses_nonsense_numbers() {
     }
     assert!(!wav.exists());
 }
+
+#[test]
+fn a_hearing_config_file_is_used_and_a_bad_one_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let wav = dir.path().join("a.wav");
+    assert!(miro(&["sound", "synth", "--azimuth", "10", "--out", s(&wav)]).status.success());
+    // A threshold no clap at 20 dB reaches: no event.
+    let deaf = dir.path().join("deaf.yaml");
+    std::fs::write(&deaf, "hearing:\n  onset_threshold_db: 39\n").unwrap();
+    let o = miro(&["sound", "locate", s(&wav), "--config", s(&deaf), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stdout));
+    let bad = dir.path().join("bad.yaml");
+    std::fs::write(&bad, "hearing:\n  window: 3\n").unwrap();
+    let o = miro(&["sound", "locate", s(&wav), "--config", s(&bad)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("hearing.window"), "{}", String::from_utf8_lossy(&o.stderr));
+}
