@@ -165,6 +165,7 @@ impl Synth {
         let t0 = self.next as i64;
         for src in sources {
             let first = (src.start * SAMPLE_RATE).floor() as i64;
+            // 2000 samples of travel time: sources within 34 m are heard in full.
             let last = first + src.signal.len() as i64 + 2000;
             if t0 + (BLOCK_SAMPLES as i64) < first || t0 > last {
                 continue;
