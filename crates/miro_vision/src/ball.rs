@@ -96,6 +96,19 @@ impl Validate for BallConfig {
     }
 }
 
+/// A ball config file: the section under its top-level key `ball`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BallFile {
+    pub ball: BallConfig,
+}
+
+impl Validate for BallFile {
+    fn validate(&self, prefix: &str) -> Result<(), ConfigError> {
+        self.ball.validate(&join(prefix, "ball"))
+    }
+}
+
 /// A ball found in one frame, in full-frame pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BallSighting {
@@ -699,6 +712,10 @@ mod tests {
         assert_eq!(parsed.hsv_max, ok.hsv_max);
         assert!(miro_rl_core::config::from_yaml::<BallConfig>("colour: blue\n", "ball").is_err());
         assert!(miro_rl_core::config::from_yaml::<BallConfig>("hsv_min: [300, 0, 0]\n", "ball").is_err());
+        let file: BallFile = miro_rl_core::config::from_yaml("ball:\n  min_fill: 0.7\n", "").unwrap();
+        assert_eq!(file.ball.min_fill, 0.7);
+        let e = miro_rl_core::config::from_yaml::<BallFile>("ball:\n  min_fill: 2.0\n", "").unwrap_err();
+        assert_eq!(e.key, "ball.min_fill");
     }
 
     #[test]
