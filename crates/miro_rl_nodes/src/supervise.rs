@@ -365,6 +365,8 @@ mod sys {
     pub const SIGINT: c_int = 2;
     pub const SIGTERM: c_int = 15;
     #[cfg(target_os = "linux")]
+    pub const SIGKILL: c_int = 9;
+    #[cfg(target_os = "linux")]
     pub const PR_SET_PDEATHSIG: c_int = 1;
 
     extern "C" {
@@ -498,8 +500,9 @@ impl Supervisor {
             // SAFETY: prctl is async-signal-safe; the closure allocates nothing.
             unsafe {
                 cmd.pre_exec(|| {
-                    // The worker gets SIGTERM (and saves) if the supervisor dies, even by SIGKILL.
-                    sys::prctl(sys::PR_SET_PDEATHSIG, sys::SIGTERM as std::os::raw::c_ulong, 0, 0, 0);
+                    // The worker dies with the supervisor (even a SIGKILLed one): an orphan left running
+                    // would save its tables while its respawned successor saves them too.
+                    sys::prctl(sys::PR_SET_PDEATHSIG, sys::SIGKILL as std::os::raw::c_ulong, 0, 0, 0);
                     Ok(())
                 });
             }
