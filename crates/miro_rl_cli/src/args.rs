@@ -37,6 +37,9 @@ pub enum RawCommand {
     /// Sound: locate sound events in a 4-channel microphone WAV, or synthesise one.
     #[command(subcommand)]
     Sound(crate::commands::sound::RawSound),
+    /// Faces: enroll people from photos into a gallery, identify the faces in photos.
+    #[command(subcommand)]
+    Face(crate::commands::face::RawFace),
 }
 
 #[derive(Debug, clap::Args)]
@@ -187,6 +190,7 @@ pub enum Args {
     SimulateEngagement(SimulateEngagement),
     Inspect(Inspect),
     Sound(crate::commands::sound::SoundArgs),
+    Face(crate::commands::face::FaceArgs),
 }
 
 /// The number of worker threads to use when none is asked for: every core.
@@ -247,6 +251,7 @@ impl Args {
             }),
             RawCommand::Inspect(r) => Args::Inspect(Inspect { table: r.table, json: r.json }),
             RawCommand::Sound(r) => Args::Sound(crate::commands::sound::SoundArgs::from_raw(r)?),
+            RawCommand::Face(r) => Args::Face(crate::commands::face::FaceArgs::from_raw(r)?),
         })
     }
 }

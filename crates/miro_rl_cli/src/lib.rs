@@ -24,6 +24,7 @@ pub fn execute(args: &Args, io: &mut commands::Io<'_>) -> error::Result<()> {
         Args::SimulateEngagement(a) => commands::engagement::run(a, io),
         Args::Inspect(a) => commands::inspect::run(a, io),
         Args::Sound(a) => commands::sound::run(a, io),
+        Args::Face(a) => commands::face::run(a, io),
     }
 }
 

@@ -4,6 +4,7 @@
 
 pub mod energy;
 pub mod engagement;
+pub mod face;
 pub mod inspect;
 pub mod sound;
 pub mod sweep;
