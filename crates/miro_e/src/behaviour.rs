@@ -109,6 +109,16 @@ impl Default for DockConfig {
     }
 }
 
+impl miro_rl_core::config::Validate for DockConfig {
+    fn validate(&self, p: &str) -> Result<(), miro_rl_core::config::ConfigError> {
+        use miro_rl_core::config::{check_finite, check_range};
+        check_finite(p, "x", self.x)?;
+        check_finite(p, "y", self.y)?;
+        check_range(p, "radius", self.radius, 0.0, 10.0, true)?;
+        check_range(p, "speed", self.speed, 0.0, crate::limits::MAX_LINEAR, true)
+    }
+}
+
 impl DockConfig {
     pub fn distance(&self, pose: &Pose) -> f64 {
         (self.x - pose.x).hypot(self.y - pose.y)

@@ -61,21 +61,12 @@ pub fn illum_word(brightness: u8, rgb: u32) -> u32 {
 }
 
 /// Why a battery reading is not learned from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum BadVoltage {
+    #[error("battery voltage is not a number")]
     NotFinite,
+    #[error("battery voltage {0} V is outside [{lo}, {hi}] V", lo = SANE_VOLTAGE.0, hi = SANE_VOLTAGE.1)]
     OutOfRange(f64),
-}
-
-impl std::fmt::Display for BadVoltage {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            BadVoltage::NotFinite => write!(f, "battery voltage is not a number"),
-            BadVoltage::OutOfRange(v) => {
-                write!(f, "battery voltage {v} V is outside [{}, {}] V", SANE_VOLTAGE.0, SANE_VOLTAGE.1)
-            }
-        }
-    }
 }
 
 pub fn check_voltage(v: f64) -> Result<f64, BadVoltage> {

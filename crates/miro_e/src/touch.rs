@@ -7,6 +7,8 @@
 //!   over at least `stroke_min_pads` pads in order, within `stroke_max_duration`, it is the
 //!   user's **end signal** (a stroke along the back); any other body contact is a **body pat**.
 
+use miro_rl_core::config::{check_range, join, ConfigError, Validate};
+use miro_rl_core::engagement::Input;
 use serde::{Deserialize, Serialize};
 
 use crate::limits::{BODY_LINES, BODY_MASK_DEFAULT, TOUCH_DEFINED_BITS};
@@ -38,41 +40,56 @@ impl Default for TouchConfig {
     }
 }
 
-impl TouchConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.debounce.is_finite() && (0.0..=5.0).contains(&self.debounce)) {
-            return Err(format!("touch.debounce {} is outside [0, 5] s", self.debounce));
-        }
-        if !(self.stroke_max_duration.is_finite() && self.stroke_max_duration > 0.0) {
-            return Err(format!("touch.stroke_max_duration {} must be positive", self.stroke_max_duration));
-        }
+impl Validate for TouchConfig {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        check_range(p, "debounce", self.debounce, 0.0, 5.0, false)?;
+        check_range(p, "stroke_max_duration", self.stroke_max_duration, 0.0, 60.0, true)?;
         if !(2..=5).contains(&self.stroke_min_pads) {
-            return Err(format!("touch.stroke_min_pads {} is outside [2, 5]", self.stroke_min_pads));
+            return Err(ConfigError::new(
+                join(p, "stroke_min_pads"),
+                format!("{} is outside [2, 5]", self.stroke_min_pads),
+            ));
         }
-        if (self.head_mask | self.body_mask) & !TOUCH_DEFINED_BITS != 0 {
-            return Err("touch masks may only use bits 0-13".into());
+        for (key, mask) in [("head_mask", self.head_mask), ("body_mask", self.body_mask)] {
+            if mask & !TOUCH_DEFINED_BITS != 0 {
+                return Err(ConfigError::new(join(p, key), format!("{mask:#06x} uses bits above 13")));
+            }
         }
         Ok(())
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// A touch gesture. Its snake_case label is the `kind` of a `miro_rl_msgs/TouchEvent`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, strum::EnumString, strum::IntoStaticStr, strum::Display)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum TouchEvent {
     HeadPat,
     BodyPat,
     EndSignal,
 }
 
-/// A bitmask with bits above 13 set: not a MiRo-E touch reading.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct UndefinedBits(pub u16);
-
-impl std::fmt::Display for UndefinedBits {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "touch bitmask {:#06x} sets undefined bits {:#06x}", self.0, self.0 & !TOUCH_DEFINED_BITS)
+impl TouchEvent {
+    pub fn label(self) -> &'static str {
+        self.into()
     }
 }
+
+/// What a gesture tells the engagement level.
+impl From<TouchEvent> for Input {
+    fn from(e: TouchEvent) -> Input {
+        match e {
+            TouchEvent::HeadPat => Input::HeadPat,
+            TouchEvent::BodyPat => Input::BodyPat,
+            TouchEvent::EndSignal => Input::EndSignal,
+        }
+    }
+}
+
+/// A bitmask with bits above 13 set: not a MiRo-E touch reading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("touch bitmask {0:#06x} sets undefined bits {undefined:#06x}", undefined = .0 & !TOUCH_DEFINED_BITS)]
+pub struct UndefinedBits(pub u16);
 
 #[derive(Debug, Clone, Default)]
 struct Contact {
@@ -270,5 +287,35 @@ mod tests {
             n += d.head(0x3FFF, i as f64 / 1000.0).unwrap().is_some() as u32;
         }
         assert_eq!(n, 1);
+    }
+
+    #[test]
+    fn config_errors_name_the_key() {
+        assert_eq!(TouchConfig::default().validate("touch"), Ok(()));
+        let cases = [
+            (TouchConfig { debounce: f64::NAN, ..Default::default() }, "touch.debounce"),
+            (TouchConfig { debounce: 6.0, ..Default::default() }, "touch.debounce"),
+            (TouchConfig { stroke_max_duration: 0.0, ..Default::default() }, "touch.stroke_max_duration"),
+            (TouchConfig { stroke_min_pads: 1, ..Default::default() }, "touch.stroke_min_pads"),
+            (TouchConfig { body_mask: 0x8000, ..Default::default() }, "touch.body_mask"),
+        ];
+        for (cfg, key) in cases {
+            assert_eq!(cfg.validate("touch").unwrap_err().key, key, "{cfg:?}");
+        }
+    }
+
+    #[test]
+    fn kinds_are_the_message_labels() {
+        for (e, kind) in [
+            (TouchEvent::HeadPat, "head_pat"),
+            (TouchEvent::BodyPat, "body_pat"),
+            (TouchEvent::EndSignal, "end_signal"),
+        ] {
+            assert_eq!(e.label(), kind);
+            assert_eq!(kind.parse::<TouchEvent>(), Ok(e));
+        }
+        assert!("HEAD_PAT".parse::<TouchEvent>().is_err() && "".parse::<TouchEvent>().is_err());
+        assert_eq!(Input::from(TouchEvent::EndSignal), Input::EndSignal);
+        assert_eq!(UndefinedBits(0xC001).to_string(), "touch bitmask 0xc001 sets undefined bits 0xc000");
     }
 }

@@ -4,6 +4,7 @@
 
 use std::collections::VecDeque;
 
+use miro_rl_core::config::{check_range, ConfigError, Validate};
 use miro_rl_core::engagement::{EngageAction, MotionState};
 use miro_rl_core::persona::{Persona, SyntheticUser};
 use rand::Rng;
@@ -49,29 +50,20 @@ impl Default for BatteryModel {
     }
 }
 
-impl BatteryModel {
-    pub fn validate(&self) -> Result<(), String> {
-        let pos = |k: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(format!("battery.{k} {v} must be positive"))
-            }
-        };
-        pos("run_time", self.run_time)?;
-        pos("charge_time", self.charge_time)?;
-        pos("time_scale", self.time_scale)?;
-        pos("empty_voltage", self.empty_voltage)?;
-        if self.full_voltage.partial_cmp(&self.empty_voltage) != Some(std::cmp::Ordering::Greater) {
-            return Err("battery.full_voltage must exceed battery.empty_voltage".into());
+impl Validate for BatteryModel {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        for (key, v) in [
+            ("run_time", self.run_time),
+            ("charge_time", self.charge_time),
+            ("time_scale", self.time_scale),
+            ("empty_voltage", self.empty_voltage),
+        ] {
+            check_range(p, key, v, 0.0, f64::MAX, true)?;
         }
-        if !(0.0..=1.0).contains(&self.idle_fraction) || !(0.0..=1.0).contains(&self.initial_charge) {
-            return Err("battery.idle_fraction and battery.initial_charge lie in [0, 1]".into());
-        }
-        if !(self.noise.is_finite() && self.noise >= 0.0) {
-            return Err("battery.noise must be >= 0".into());
-        }
-        Ok(())
+        check_range(p, "full_voltage", self.full_voltage, self.empty_voltage, f64::MAX, true)?;
+        check_range(p, "idle_fraction", self.idle_fraction, 0.0, 1.0, false)?;
+        check_range(p, "initial_charge", self.initial_charge, 0.0, 1.0, false)?;
+        check_range(p, "noise", self.noise, 0.0, f64::MAX, false)
     }
 }
 
@@ -180,6 +172,14 @@ pub struct UserSchedule {
 impl Default for UserSchedule {
     fn default() -> Self {
         UserSchedule { away_time: 3.0, pat_time: 0.3, stroke_time: 1.0 }
+    }
+}
+
+impl Validate for UserSchedule {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        check_range(p, "away_time", self.away_time, 0.0, 3600.0, false)?;
+        check_range(p, "pat_time", self.pat_time, 0.0, 60.0, true)?;
+        check_range(p, "stroke_time", self.stroke_time, 0.0, 60.0, true)
     }
 }
 
@@ -420,5 +420,23 @@ mod tests {
         }
         assert_eq!(events, vec![TouchEvent::HeadPat, TouchEvent::EndSignal]);
         assert_eq!(users.seen, vec![(1, 1)]);
+    }
+
+    #[test]
+    fn battery_config_errors_name_the_key() {
+        assert_eq!(BatteryModel::default().validate("battery"), Ok(()));
+        let cases = [
+            (BatteryModel { run_time: 0.0, ..Default::default() }, "battery.run_time"),
+            (BatteryModel { time_scale: f64::NAN, ..Default::default() }, "battery.time_scale"),
+            (BatteryModel { full_voltage: 3.9, ..Default::default() }, "battery.full_voltage"),
+            (BatteryModel { initial_charge: 1.5, ..Default::default() }, "battery.initial_charge"),
+            (BatteryModel { noise: -0.1, ..Default::default() }, "battery.noise"),
+        ];
+        for (cfg, key) in cases {
+            assert_eq!(cfg.validate("battery").unwrap_err().key, key, "{cfg:?}");
+        }
+        assert_eq!(UserSchedule::default().validate("users"), Ok(()));
+        let bad = UserSchedule { pat_time: 0.0, ..Default::default() };
+        assert_eq!(bad.validate("users").unwrap_err().key, "users.pat_time");
     }
 }

@@ -1,12 +1,11 @@
 //! Configuration errors and the checks shared by every config section.
 
-use std::fmt;
-
 use serde::de::DeserializeOwned;
 
 /// A config value that is missing, mistyped or out of range, named by its key path
 /// (for example `energy.learning.learning_rate`).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{problem}", key_prefix(.key))]
 pub struct ConfigError {
     pub key: String,
     pub problem: String,
@@ -18,17 +17,13 @@ impl ConfigError {
     }
 }
 
-impl fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.key.is_empty() {
-            write!(f, "{}", self.problem)
-        } else {
-            write!(f, "key `{}`: {}", self.key, self.problem)
-        }
+fn key_prefix(key: &str) -> String {
+    if key.is_empty() {
+        String::new()
+    } else {
+        format!("key `{key}`: ")
     }
 }
-
-impl std::error::Error for ConfigError {}
 
 /// A config section that can check its own values. `prefix` is the key path of the section.
 pub trait Validate {

@@ -8,8 +8,10 @@
 //! - [`persona`]: synthetic users for the engagement level, and its simulation.
 //! - [`table_file`]: the YAML form of a learned table.
 //! - [`config`]: config errors that name their key.
+//! - [`error`]: how an error is printed with its causes.
 
 pub mod config;
+pub mod error;
 pub mod energy;
 pub mod engagement;
 pub mod persona;

@@ -150,6 +150,8 @@ pub fn simulate<R: Rng + ?Sized>(
     rng: &mut R,
 ) -> (EngagementLearner, Vec<EpisodeRecord>) {
     let mut cfg = cfg.clone();
+    // The simulated user stays in view until their end signal: never timed out as gone.
+    cfg.person_timeout = f64::INFINITY;
     if !cfg.persons.contains(&persona.name) {
         cfg.persons.push(persona.name.clone());
     }
@@ -179,7 +181,7 @@ pub fn simulate<R: Rng + ?Sized>(
                     learner.handle(Input::HeadPat, now, rng, &mut out);
                 }
                 None => {
-                    now = learner.deadline().expect("an action is under way") + 1e-3;
+                    now = learner.step_deadline().expect("an action is under way") + 1e-3;
                     learner.handle(Input::Tick, now, rng, &mut out);
                 }
             }

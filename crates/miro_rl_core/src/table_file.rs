@@ -2,7 +2,6 @@
 //! labels, and the hyper-parameters it was learned with. Text in, text out: no file I/O here.
 
 use std::collections::BTreeMap;
-use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
@@ -11,20 +10,12 @@ use crate::qtable::QTable;
 pub const SCHEMA: &str = "miro_rl/qtable";
 pub const VERSION: u32 = 1;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, strum::Display, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum TableKind {
     Energy,
     Engagement,
-}
-
-impl fmt::Display for TableKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            TableKind::Energy => "energy",
-            TableKind::Engagement => "engagement",
-        })
-    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,49 +48,22 @@ pub struct TableFile {
 }
 
 /// Why a table file was refused.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TableError {
     /// Not YAML of the table's form (truncated, garbage, a wrong type, an unknown key).
+    #[error("not a valid table file: {0}")]
     Parse(String),
-    Schema {
-        found: String,
-    },
-    Version {
-        found: u32,
-    },
-    Mismatch {
-        what: &'static str,
-        expected: String,
-        found: String,
-    },
+    #[error("schema is {found:?}, expected {SCHEMA:?}")]
+    Schema { found: String },
+    #[error("schema version {found} is not supported (this build reads {VERSION})")]
+    Version { found: u32 },
+    #[error("{what} do not match this learner: expected {expected}, found {found}")]
+    Mismatch { what: &'static str, expected: String, found: String },
+    #[error("table shape is wrong: {0}")]
     Shape(String),
-    NotFinite {
-        state: String,
-        action: String,
-        value: f64,
-    },
+    #[error("Q({state}, {action}) is {value}, not a finite number")]
+    NotFinite { state: String, action: String, value: f64 },
 }
-
-impl fmt::Display for TableError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            TableError::Parse(e) => write!(f, "not a valid table file: {e}"),
-            TableError::Schema { found } => write!(f, "schema is {found:?}, expected {SCHEMA:?}"),
-            TableError::Version { found } => {
-                write!(f, "schema version {found} is not supported (this build reads {VERSION})")
-            }
-            TableError::Mismatch { what, expected, found } => {
-                write!(f, "{what} do not match this learner: expected {expected}, found {found}")
-            }
-            TableError::Shape(e) => write!(f, "table shape is wrong: {e}"),
-            TableError::NotFinite { state, action, value } => {
-                write!(f, "Q({state}, {action}) is {value}, not a finite number")
-            }
-        }
-    }
-}
-
-impl std::error::Error for TableError {}
 
 impl TableFile {
     /// A file for `table`, labelled. Hyper-parameters as the config reports them.

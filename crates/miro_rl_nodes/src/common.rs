@@ -1,85 +1,164 @@
-//! What every node shares: private params with errors that name the key (and the config file
-//! it came from), the robot name, the data folder, a monotonic clock, services, shutdown.
+//! What every node shares: start-up with errors that keep their cause, private params with
+//! errors that name the key (and the config file it came from), the robot name, the data folder,
+//! a monotonic clock, and the two things every callback does: take the node's state
+//! ([`Shared`]) and publish ([`Topic`]).
+//!
+//! Failure policy, in one place:
+//! - A start-up error (bad param, unreadable table, no master) is logged with its whole cause
+//!   chain to /rosout and stderr, and the node exits 1 without writing anything.
+//! - A panic anywhere in a node is a bug. The state it interrupted may be half-updated, so the
+//!   node does not run on (or save) it: the panic is logged and the process exits 101 at once.
+//!   The tables on disk are the last ones saved whole (saves are atomic); roslaunch's
+//!   `respawn="true"` brings the node back on them. [`Shared::lock`] applies the same rule to a
+//!   lock a panicking thread left poisoned, so no callback ever panics in turn.
+//! - A failed publish is not fatal: that message is dropped (the next one carries newer state)
+//!   and [`Topic::send`] warns, naming the topic, on the 1st, 2nd, 4th, 8th ... failure.
+//! - A refused input is counted and warned about, throttled ([`Refusals`]).
 
+use std::error::Error;
+use std::fmt::Display;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
 
 use miro_rl_core::config::{ConfigError, Validate};
+use miro_rl_core::error::Chain;
 use serde::de::DeserializeOwned;
 
-/// A fatal start-up error: logged, then the node exits non-zero.
-#[derive(Debug)]
-pub struct StartError(pub String);
+/// Why a node cannot start; [`run`] prints it with its causes.
+pub type StartError = Box<dyn Error>;
 
-impl<E: std::fmt::Display> From<E> for StartError {
-    fn from(e: E) -> Self {
-        StartError(e.to_string())
-    }
+/// A node's own start-up errors (rosrust's and the store's come through as they are).
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error("cannot reach the ROS master")]
+    Master(#[source] Box<dyn Error>),
+    /// A param that is set but cannot be read as the type the node needs.
+    #[error("param {name}")]
+    Param { name: String, source: Box<dyn Error> },
+    /// A param that is read but refused.
+    #[error("param {name}: {problem}")]
+    BadParam { name: String, problem: String },
+    /// A config section (`<rosparam>` loaded) that does not parse or validate; `file` is the
+    /// config file it came from, when the launch file says (`~config_file`).
+    #[error("{}param {name}", file.as_ref().map(|f| format!("{f}: ")).unwrap_or_default())]
+    Config { file: Option<String>, name: String, source: Box<dyn Error> },
+    #[error("cannot create data folder {}", path.display())]
+    DataDir { path: PathBuf, source: std::io::Error },
+    #[error("cannot advertise {topic}")]
+    Advertise { topic: String, source: Box<dyn Error> },
 }
 
-/// Starts a node: rosrust init (which fails clearly, not with a panic, when no master answers).
-pub fn init(name: &str) -> Result<(), StartError> {
-    rosrust::try_init(name).map_err(|e| StartError(format!("cannot reach the ROS master: {e}")))
-}
-
-/// Runs a node's body; logs a start-up error to /rosout and stderr and exits 1.
+/// Runs a node: rosrust init (which fails clearly, not with a panic, when no master answers),
+/// then `body`. A start-up error is logged to /rosout and stderr with its causes and the process
+/// exits 1; a panic exits 101 (see the module docs).
 pub fn run(name: &str, body: impl FnOnce() -> Result<(), StartError>) {
-    if let Err(e) = init(name).and_then(|_| body()) {
+    let node = name.to_string();
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
         if rosrust::is_initialized() {
-            rosrust::ros_err!("{name}: {}", e.0);
-            std::thread::sleep(std::time::Duration::from_millis(200)); // let /rosout take it
+            rosrust::ros_err!("{node}: internal error, exiting without saving: {info}");
+            std::thread::sleep(Duration::from_millis(200)); // let /rosout take it
         }
-        eprintln!("{name}: {}", e.0);
+        default_hook(info);
+        std::process::exit(101);
+    }));
+    let started = rosrust::try_init(name).map_err(|e| NodeError::Master(Box::new(e)).into());
+    if let Err(e) = started.and_then(|_| body()) {
+        let text = Chain(e.as_ref()).to_string();
+        if rosrust::is_initialized() {
+            rosrust::ros_err!("{name}: {text}");
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        eprintln!("{name}: {text}");
         std::process::exit(1);
     }
 }
 
-/// A typed private param, or `default` when unset. A param of the wrong type is an error
-/// naming the key.
-pub fn param<T: DeserializeOwned>(name: &str, default: T) -> Result<T, StartError> {
-    match rosrust::param(name) {
-        Some(p) if p.exists().unwrap_or(false) => {
-            p.get::<T>().map_err(|e| StartError(format!("param {}: {e}", resolved(name))))
-        }
-        _ => Ok(default),
-    }
-}
-
-/// A config section loaded by `<rosparam>` under `name` (e.g. `~energy`), validated. Errors
-/// name the key and, when the launch file passes `~config_file`, the file it came from.
-pub fn config_section<T: DeserializeOwned + Validate + Default>(name: &str, key: &str) -> Result<T, StartError> {
-    let file: String = param("~config_file", String::new())?;
-    let source = if file.is_empty() { String::new() } else { format!("{file}: ") };
-    let value: T = match rosrust::param(name) {
-        Some(p) if p.exists().unwrap_or(false) => {
-            p.get::<T>().map_err(|e| StartError(format!("{source}key `{key}` (param {}): {e}", resolved(name))))?
-        }
-        _ => T::default(),
-    };
-    value.validate(key).map_err(|e: ConfigError| StartError(format!("{source}{e} (param {})", resolved(name))))?;
-    Ok(value)
-}
-
-fn resolved(name: &str) -> String {
+/// A param's full name: `~seed` in node `/miro/battery_learner` is `/miro/battery_learner/seed`.
+pub fn resolved(name: &str) -> String {
     match name.strip_prefix('~') {
         Some(rest) => format!("{}/{rest}", rosrust::name()),
         None => name.to_string(),
     }
 }
 
+fn is_set(p: &rosrust::api::Parameter) -> bool {
+    p.exists().unwrap_or(false)
+}
+
+/// A typed private param, or `default` when unset. A param of the wrong type is an error
+/// naming the key.
+pub fn param<T: DeserializeOwned>(name: &str, default: T) -> Result<T, NodeError> {
+    match rosrust::param(name) {
+        Some(p) if is_set(&p) => p.get::<T>().map_err(|e| NodeError::Param { name: resolved(name), source: e.into() }),
+        _ => Ok(default),
+    }
+}
+
+/// `~seed`: a whole number from 0 (default 0). A negative seed is refused, not clamped.
+pub fn seed() -> Result<u64, NodeError> {
+    let seed: i64 = param("~seed", 0)?;
+    u64::try_from(seed).map_err(|_| NodeError::BadParam {
+        name: resolved("~seed"),
+        problem: format!("{seed} is negative; a seed is a whole number from 0"),
+    })
+}
+
+/// Refuses a param this node no longer reads, saying where its value goes now.
+pub fn moved(old: &str, new: &str) -> Result<(), NodeError> {
+    match rosrust::param(old) {
+        Some(p) if is_set(&p) => Err(NodeError::BadParam {
+            name: resolved(old),
+            problem: format!("no longer read: set {} instead", resolved(new)),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Checks params the node read one by one into `value`: a refused field `k` is named as the
+/// private param `~k`.
+pub fn check_params<T: Validate>(value: &T) -> Result<(), NodeError> {
+    value
+        .validate("")
+        .map_err(|e: ConfigError| NodeError::BadParam { name: resolved(&format!("~{}", e.key)), problem: e.problem })
+}
+
+/// A config section loaded by `<rosparam>` under `name` (e.g. `~energy`), validated with key
+/// path `key`; the defaults when unset. Errors name the key and, when the launch file passes
+/// `~config_file`, the file it came from.
+pub fn config_section<T: DeserializeOwned + Validate + Default>(name: &str, key: &str) -> Result<T, NodeError> {
+    let file: String = param("~config_file", String::new())?;
+    let fail = |source: Box<dyn Error>| NodeError::Config {
+        file: Some(file.clone()).filter(|f| !f.is_empty()),
+        name: resolved(name),
+        source,
+    };
+    let value: T = match rosrust::param(name) {
+        Some(p) if is_set(&p) => p.get::<T>().map_err(|e| fail(ConfigError::new(key, e.to_string()).into()))?,
+        _ => T::default(),
+    };
+    value.validate(key).map_err(|e| fail(e.into()))?;
+    Ok(value)
+}
+
 /// `~robot`, else `$MIRO_ROBOT_NAME`, else `miro`.
-pub fn robot_name() -> Result<String, StartError> {
+pub fn robot_name() -> Result<String, NodeError> {
     let env = std::env::var("MIRO_ROBOT_NAME").ok().filter(|s| !s.is_empty()).unwrap_or_else(|| "miro".into());
     let name: String = param("~robot", env)?;
     if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-        return Err(StartError(format!("robot name {name:?} is not a valid ROS name")));
+        return Err(NodeError::BadParam {
+            name: resolved("~robot"),
+            problem: format!("{name:?} is not a valid ROS name"),
+        });
     }
     Ok(name)
 }
 
 /// `~data_dir` (when set and not empty), else `$ROS_HOME/miro_rl/<robot>`, else
 /// `~/.ros/miro_rl/<robot>`: one folder per robot, so robots on one master never share tables.
-pub fn data_dir() -> Result<PathBuf, StartError> {
+pub fn data_dir() -> Result<PathBuf, NodeError> {
     let robot = robot_name()?;
     let default = std::env::var("ROS_HOME")
         .map(PathBuf::from)
@@ -89,8 +168,7 @@ pub fn data_dir() -> Result<PathBuf, StartError> {
         .join(robot);
     let dir: String = param("~data_dir", String::new())?;
     let dir = if dir.is_empty() { default } else { PathBuf::from(dir) };
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| StartError(format!("cannot create data folder {}: {e}", dir.display())))?;
+    std::fs::create_dir_all(&dir).map_err(|source| NodeError::DataDir { path: dir.clone(), source })?;
     Ok(dir)
 }
 
@@ -106,20 +184,26 @@ impl Clock {
     pub fn now(&self) -> f64 {
         self.0.elapsed().as_secs_f64()
     }
+
+    /// The instant at clock time `t`.
+    pub fn instant(&self, t: f64) -> Instant {
+        self.0 + Duration::from_secs_f64(t.max(0.0))
+    }
 }
 
-/// Calls `save` every `period` seconds (0: never) and says when one is due.
+/// Something done every `period` seconds (0 or less: never): saves, status reports.
 #[derive(Debug)]
-pub struct SaveTimer {
+pub struct Every {
     period: f64,
     last: f64,
 }
 
-impl SaveTimer {
+impl Every {
     pub fn new(period: f64) -> Self {
-        SaveTimer { period, last: 0.0 }
+        Every { period, last: 0.0 }
     }
 
+    /// True (and the period starts over) when one is due at `now`.
     pub fn due(&mut self, now: f64) -> bool {
         if self.period > 0.0 && now - self.last >= self.period {
             self.last = now;
@@ -128,19 +212,127 @@ impl SaveTimer {
             false
         }
     }
+
+    /// When the next one is due.
+    pub fn next(&self) -> Option<f64> {
+        (self.period > 0.0).then_some(self.last + self.period)
+    }
 }
 
-/// A latched publisher.
-pub fn latched<T: rosrust::Message>(topic: &str) -> Result<rosrust::Publisher<T>, StartError> {
-    let mut p = rosrust::publish(topic, 10)?;
-    p.set_latching(true);
-    Ok(p)
+/// A node's state, shared by its callbacks and its main loop, with a condition variable the
+/// main loop sleeps on until it is woken or its next deadline comes.
+pub struct Shared<T>(Arc<(Mutex<T>, Condvar)>);
+
+impl<T> Clone for Shared<T> {
+    fn clone(&self) -> Self {
+        Shared(self.0.clone())
+    }
 }
 
-/// `std_srvs/Trigger` response.
-pub fn trigger(result: Result<String, String>) -> crate::msgs::std_srvs::TriggerRes {
+impl<T> Shared<T> {
+    pub fn new(state: T) -> Self {
+        Shared(Arc::new((Mutex::new(state), Condvar::new())))
+    }
+
+    /// Takes the state. A lock poisoned by a panicking thread ends the node (see the module docs).
+    pub fn lock(&self) -> MutexGuard<'_, T> {
+        self.0 .0.lock().unwrap_or_else(|_| poisoned())
+    }
+
+    /// Wakes the main loop (a callback changed when it should next act).
+    pub fn wake(&self) {
+        self.0 .1.notify_all();
+    }
+
+    /// Releases the state until [`Self::wake`] or `until` (`None`: until woken).
+    pub fn wait<'a>(&'a self, guard: MutexGuard<'a, T>, until: Option<Instant>) -> MutexGuard<'a, T> {
+        let cv = &self.0 .1;
+        match until {
+            None => cv.wait(guard).unwrap_or_else(|_| poisoned()),
+            Some(t) => {
+                cv.wait_timeout(guard, t.saturating_duration_since(Instant::now())).unwrap_or_else(|_| poisoned()).0
+            }
+        }
+    }
+
+    /// Wakes the main loop when rosrust shuts down (SIGINT, `rosnode kill`), so a loop that
+    /// sleeps until its next deadline still stops at once.
+    pub fn wake_on_shutdown(&self)
+    where
+        T: Send + 'static,
+    {
+        let me = self.clone();
+        std::thread::spawn(move || {
+            rosrust::spin();
+            me.wake();
+        });
+    }
+}
+
+fn poisoned() -> ! {
+    rosrust::ros_err!("a callback panicked while it held the node's state: exiting without saving");
+    std::thread::sleep(Duration::from_millis(200));
+    std::process::exit(101)
+}
+
+/// A publisher that knows its topic and reports failed sends (see the module docs).
+pub struct Topic<T: rosrust::Message> {
+    publisher: rosrust::Publisher<T>,
+    name: String,
+    failures: AtomicU64,
+}
+
+impl<T: rosrust::Message> Topic<T> {
+    pub fn new(name: &str, queue: usize) -> Result<Self, NodeError> {
+        let publisher = rosrust::publish(name, queue)
+            .map_err(|e| NodeError::Advertise { topic: name.to_string(), source: Box::new(e) })?;
+        Ok(Topic { publisher, name: name.to_string(), failures: AtomicU64::new(0) })
+    }
+
+    /// A latched topic: a subscriber that connects later gets the last message at once.
+    pub fn latched(name: &str) -> Result<Self, NodeError> {
+        let mut t = Self::new(name, 10)?;
+        t.publisher.set_latching(true);
+        Ok(t)
+    }
+
+    pub fn send(&self, msg: T) {
+        if let Err(e) = self.publisher.send(msg) {
+            let n = self.failures.fetch_add(1, Ordering::Relaxed) + 1;
+            if n.is_power_of_two() {
+                rosrust::ros_warn!("cannot publish on {}: {} ({n} failed so far)", self.name, Chain(&e));
+            }
+        }
+    }
+}
+
+/// Inputs a node refused: counted (the count goes into its status) and warned about, at most
+/// once every 5 s.
+#[derive(Debug, Default)]
+pub struct Refusals {
+    count: u64,
+}
+
+impl Refusals {
+    pub fn refuse(&mut self, what: impl Display) {
+        self.count += 1;
+        rosrust::ros_warn_throttle!(5.0, "ignoring {what} ({} refused so far)", self.count);
+    }
+
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+}
+
+/// `std_srvs/Trigger` response; an error is reported with its causes.
+pub fn trigger<E: Error + 'static>(result: Result<String, E>) -> crate::msgs::std_srvs::TriggerRes {
     match result {
         Ok(message) => crate::msgs::std_srvs::TriggerRes { success: true, message },
-        Err(message) => crate::msgs::std_srvs::TriggerRes { success: false, message },
+        Err(e) => crate::msgs::std_srvs::TriggerRes { success: false, message: Chain(&e).to_string() },
     }
+}
+
+/// `std_srvs/SetBool` response.
+pub fn set_bool(message: String) -> crate::msgs::std_srvs::SetBoolRes {
+    crate::msgs::std_srvs::SetBoolRes { success: true, message }
 }

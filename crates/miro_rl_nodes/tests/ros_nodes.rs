@@ -2,9 +2,9 @@
 //! survive kill -9, corrupt tables are refused and left alone, and the battery learner decides
 //! from the voltage and refuses bad readings.
 //!
-//! Each test starts its own `roscore` on a free loopback port (in a child process: see
+//! Each test starts its own ROS master on a free loopback port (in a child process: see
 //! `support`), so they never touch a master on 11311 and can run in parallel. They need ROS 1
-//! installed and FAIL (they do not skip) when `roscore` cannot be found.
+//! installed and FAIL (they do not skip) when `rosmaster` cannot be found.
 
 mod support;
 
@@ -126,11 +126,10 @@ fn engagement_tables_persist_across_restart() {
         let a = args(
             &data,
             &[
-                "_engagement:={persons: [alice], unknown_person: ignore}",
+                "_engagement:={persons: [alice], unknown_person: ignore, person_timeout: 5.0}",
                 "_seed:=7",
                 "_save_period:=0",
                 "_status_rate:=20",
-                "_person_timeout:=5.0",
             ],
         );
         let status = Inbox::<miro_rl_msgs::EngagementStatus>::subscribe("/engagement/status");
@@ -367,6 +366,74 @@ fn battery_decision_follows_voltage_and_refuses_bad_readings() {
         assert_eq!(s.action, "go_to_dock");
         assert_eq!(s.level, 1);
         assert!(s.voltage.is_finite() && s.voltage < 4.4, "{s:?}");
+        let exit = node.interrupt(Duration::from_secs(10));
+        assert!(exit.success(), "{exit}:\n{}", node.log());
+    });
+}
+
+#[test]
+fn refused_params_are_named_and_nothing_is_written() {
+    isolated("refused_params_are_named_and_nothing_is_written", TEST_TIMEOUT, |g| {
+        // One node name a case: params stay on the master after a node exits.
+        let cases: [(&str, &str, &[&str], &str); 5] = [
+            (BATTERY, "battery0", &["_seed:=-3"], "param /battery0/seed: -3 is negative"),
+            (ENGAGEMENT, "engagement1", &["_seed:=-1"], "param /engagement1/seed: -1 is negative"),
+            (BATTERY, "battery2", &["_online_epsilon:=1.5"], "param /battery2/online_epsilon: 1.5 is outside [0, 1]"),
+            (
+                ENGAGEMENT,
+                "engagement3",
+                &["_engagement:={person_timeout: -2.0}"],
+                "param /engagement3/engagement: key `engagement.person_timeout`: -2 is outside",
+            ),
+            (
+                ENGAGEMENT,
+                "engagement4",
+                &["_person_timeout:=2.0"],
+                "param /engagement4/person_timeout: no longer read: set /engagement4/engagement/person_timeout instead",
+            ),
+        ];
+        for (i, (bin, name, extra, says)) in cases.iter().enumerate() {
+            let data = g.dir.join(format!("data{i}"));
+            let mut node = g.node(bin, name, &args(&data, extra));
+            let Some(exit) = node.wait_exit(T) else { panic!("{name} {extra:?} kept running: it must refuse it") };
+            let log = node.log();
+            assert_eq!(exit.code(), Some(1), "{name} {extra:?}:\n{log}");
+            assert!(log.contains(says), "{name} {extra:?} does not say {says:?}:\n{log}");
+            let written = std::fs::read_dir(&data).map(|d| d.count()).unwrap_or(0);
+            assert_eq!(written, 0, "{name} {extra:?} wrote into {} before refusing", data.display());
+            println!("{name} {extra:?}: refused, {says:?}");
+        }
+    });
+}
+
+#[test]
+fn an_unseen_person_ends_the_episode_at_its_deadline() {
+    isolated("an_unseen_person_ends_the_episode_at_its_deadline", TEST_TIMEOUT, |g| {
+        let data = g.dir.join("data");
+        // Status every 10 s only: the episode can end on time only if the node wakes at the
+        // learner's deadline, not on a periodic tick.
+        let a = args(
+            &data,
+            &["_engagement:={persons: [alice], unknown_person: ignore, person_timeout: 0.5}", "_status_rate:=0.1"],
+        );
+        let status = Inbox::<miro_rl_msgs::EngagementStatus>::subscribe("/engagement/status");
+        let person = publisher::<miro_rl_msgs::Person>("/person");
+        let mut node = g.node(ENGAGEMENT, "engagement_learner", &a);
+        status.wait(T, "the first status", |_| true);
+        person.wait_for_subscribers(Some(T)).expect("engagement_learner subscribes to person");
+        let seen = |_: u64| miro_rl_msgs::Person { id: "alice".into(), confidence: 0.9, ..Default::default() };
+        let feed = Feeder::start(&person, Duration::from_millis(100), seen);
+        status.wait(T, "alice's episode", |s| s.person == "alice");
+        std::thread::sleep(Duration::from_millis(700));
+        assert_eq!(status.last().unwrap().person, "alice", "the episode ended while alice was in view");
+        feed.pause();
+        let last_seen = Instant::now();
+        status.clear();
+        status.wait(Duration::from_secs(5), "the episode's end", |s| s.person.is_empty());
+        let after = last_seen.elapsed();
+        println!("episode ended {:.3} s after alice was last published (timeout 0.5 s)", after.as_secs_f64());
+        assert!(after >= Duration::from_millis(300), "ended {after:?} after alice was last seen: before her timeout");
+        assert!(after < Duration::from_millis(2000), "ended {after:?} after alice was last seen: late");
         let exit = node.interrupt(Duration::from_secs(10));
         assert!(exit.success(), "{exit}:\n{}", node.log());
     });

@@ -7,7 +7,6 @@
 
 pub mod gallery;
 
-use std::fmt;
 use std::fs::{self, File};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -17,45 +16,57 @@ use miro_rl_core::table_file::{TableError, TableFile, TableKind};
 use miro_rl_core::QTable;
 use serde::de::DeserializeOwned;
 
-#[derive(Debug)]
+/// What the store was doing when the file system said no.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, strum::Display)]
+pub enum Op {
+    #[strum(serialize = "read")]
+    Read,
+    #[strum(serialize = "save")]
+    Save,
+    #[strum(serialize = "list")]
+    List,
+    #[strum(serialize = "create folder")]
+    CreateFolder,
+}
+
+/// A file that could not be read, written or used. Each names the file; the cause is the source.
+#[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    Io { path: PathBuf, op: &'static str, source: io::Error },
+    #[error("cannot {op} {}", path.display())]
+    Io { path: PathBuf, op: Op, source: io::Error },
+    #[error("{}", path.display())]
     Config { path: PathBuf, source: ConfigError },
+    #[error("{}: refused (the file was left untouched)", path.display())]
     Table { path: PathBuf, source: TableError },
 }
 
-impl fmt::Display for StoreError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            StoreError::Io { path, op, source } => {
-                write!(f, "cannot {op} {}: {source}", path.display())
-            }
-            StoreError::Config { path, source } => write!(f, "{}: {source}", path.display()),
-            StoreError::Table { path, source } => {
-                write!(f, "{}: refused: {source} (the file was left untouched)", path.display())
-            }
-        }
+impl StoreError {
+    /// The file named is the user's to fix: it is missing or unreadable, or it holds a config or
+    /// a table that cannot be used. (A failed save or listing is not.)
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, StoreError::Config { .. } | StoreError::Table { .. } | StoreError::Io { op: Op::Read, .. })
     }
 }
 
-impl std::error::Error for StoreError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            StoreError::Io { source, .. } => Some(source),
-            StoreError::Config { source, .. } => Some(source),
-            StoreError::Table { source, .. } => Some(source),
-        }
-    }
-}
-
-fn io_err<'a>(path: &'a Path, op: &'static str) -> impl FnOnce(io::Error) -> StoreError + 'a {
+fn io_err(path: &Path, op: Op) -> impl FnOnce(io::Error) -> StoreError + '_ {
     move |source| StoreError::Io { path: path.to_path_buf(), op, source }
 }
 
 /// Reads and validates a config file; errors name the file and the key.
 pub fn load_config<T: DeserializeOwned + Validate>(path: &Path) -> Result<T, StoreError> {
-    let text = fs::read_to_string(path).map_err(io_err(path, "read"))?;
+    let text = fs::read_to_string(path).map_err(io_err(path, Op::Read))?;
     from_yaml(&text, "").map_err(|source| StoreError::Config { path: path.to_path_buf(), source })
+}
+
+/// Reads a table file and checks its schema, shape and values (not its kind or labels: any
+/// table file passes that is whole). Never writes to it.
+pub fn read_table_file(path: &Path) -> Result<TableFile, StoreError> {
+    let table_err = |source| StoreError::Table { path: path.to_path_buf(), source };
+    let text = fs::read_to_string(path).map_err(|e| match e.kind() {
+        io::ErrorKind::InvalidData => table_err(TableError::Parse("not UTF-8 text".into())),
+        _ => StoreError::Io { path: path.to_path_buf(), op: Op::Read, source: e },
+    })?;
+    TableFile::from_yaml(&text).map_err(table_err)
 }
 
 /// Reads a table file and checks it against the learner's kind and labels.
@@ -65,15 +76,9 @@ pub fn load_table(
     states: &[String],
     actions: &[String],
 ) -> Result<(TableFile, QTable), StoreError> {
-    let text = fs::read_to_string(path).map_err(|e| match e.kind() {
-        io::ErrorKind::InvalidData => {
-            StoreError::Table { path: path.to_path_buf(), source: TableError::Parse("not UTF-8 text".into()) }
-        }
-        _ => StoreError::Io { path: path.to_path_buf(), op: "read", source: e },
-    })?;
-    let table_err = |source| StoreError::Table { path: path.to_path_buf(), source };
-    let file = TableFile::from_yaml(&text).map_err(table_err)?;
-    let table = file.table(kind, states, actions).map_err(table_err)?;
+    let file = read_table_file(path)?;
+    let table =
+        file.table(kind, states, actions).map_err(|source| StoreError::Table { path: path.to_path_buf(), source })?;
     Ok((file, table))
 }
 
@@ -121,10 +126,10 @@ pub fn write_atomic_with(
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    fs::create_dir_all(&dir).map_err(io_err(&dir, "create folder"))?;
+    fs::create_dir_all(&dir).map_err(io_err(&dir, Op::CreateFolder))?;
     let name = path.file_name().ok_or_else(|| StoreError::Io {
         path: path.to_path_buf(),
-        op: "save to",
+        op: Op::Save,
         source: io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
     })?;
     // One fixed temporary name per table (its single writer is the node that owns it): a save
@@ -147,7 +152,7 @@ pub fn write_atomic_with(
     })();
     result.map_err(|source| {
         let _ = fs::remove_file(&tmp);
-        StoreError::Io { path: path.to_path_buf(), op: "save", source }
+        StoreError::Io { path: path.to_path_buf(), op: Op::Save, source }
     })
 }
 
@@ -161,7 +166,7 @@ pub fn person_tables(dir: &Path) -> Result<Vec<String>, StoreError> {
     let entries = match fs::read_dir(dir) {
         Ok(e) => e,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(vec![]),
-        Err(e) => return Err(StoreError::Io { path: dir.to_path_buf(), op: "list", source: e }),
+        Err(e) => return Err(StoreError::Io { path: dir.to_path_buf(), op: Op::List, source: e }),
     };
     let mut ids: Vec<String> = entries
         .filter_map(|e| e.ok())
@@ -178,6 +183,7 @@ pub fn person_tables(dir: &Path) -> Result<Vec<String>, StoreError> {
 mod tests {
     use super::*;
     use miro_rl_core::energy::{self, EnergyFile};
+    use miro_rl_core::error::Chain;
 
     fn energy_file(v: f64) -> TableFile {
         let mut q = QTable::new(14, 2);
@@ -242,8 +248,9 @@ mod tests {
         for bytes in cases {
             fs::write(&p, &bytes).unwrap();
             let e = load(&p).unwrap_err();
-            assert!(matches!(e, StoreError::Table { .. }), "{e}");
-            assert!(e.to_string().contains("energy.yaml"), "{e}");
+            assert!(matches!(e, StoreError::Table { .. }) && e.is_bad_input(), "{e}");
+            assert!(e.to_string().ends_with("energy.yaml: refused (the file was left untouched)"), "{e}");
+            assert!(std::error::Error::source(&e).is_some(), "{e} lost its cause");
             assert_eq!(fs::read(&p).unwrap(), bytes, "the refused file was modified");
         }
     }
@@ -253,6 +260,18 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let r = load_table_if_present(&dir.path().join("x.yaml"), TableKind::Energy, &[], &[]).unwrap();
         assert!(r.is_none());
+        let e = read_table_file(&dir.path().join("x.yaml")).unwrap_err();
+        assert!(matches!(e, StoreError::Io { op: Op::Read, .. }) && e.is_bad_input(), "{e}");
+        assert!(Chain(&e).to_string().starts_with("cannot read "), "{e}");
+    }
+
+    #[test]
+    fn a_failed_save_is_not_bad_input() {
+        let dir = tempfile::tempdir().unwrap();
+        let blocker = dir.path().join("file");
+        fs::write(&blocker, "").unwrap();
+        let e = save_table(&blocker.join("energy.yaml"), &energy_file(1.0)).unwrap_err();
+        assert!(matches!(e, StoreError::Io { op: Op::CreateFolder, .. }) && !e.is_bad_input(), "{e}");
     }
 
     #[test]
@@ -271,8 +290,10 @@ mod tests {
         ];
         for (text, key) in cases {
             fs::write(&p, text).unwrap();
-            let e = load_config::<EnergyFile>(&p).unwrap_err().to_string();
-            assert!(e.contains("energy.yaml") && e.contains(key), "{text:?} gave {e}");
+            let e = load_config::<EnergyFile>(&p).unwrap_err();
+            assert!(e.is_bad_input());
+            let e = Chain(&e).to_string();
+            assert!(e.contains("energy.yaml: key `energy.") && e.contains(key), "{text:?} gave {e}");
         }
     }
 

@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use image::RgbImage;
 use miro_vision::ball::{BallConfig, BallDetector};
-use miro_vision::frame::{decode_jpeg, decode_jpeg_scaled, encode_jpeg, FrameLimits};
+use miro_vision::frame::{box_downscale, decode_jpeg, decode_jpeg_scaled, encode_jpeg, scale_for, FrameLimits};
 use miro_vision::synth::{prepare_photo, render, BallPlacement, FacePlacement, Scene};
 
 fn time<T>(name: &str, iters: usize, mut f: impl FnMut() -> T) {
@@ -79,8 +79,12 @@ fn main() {
         time(&format!("decode_jpeg {w}x{h} (zune-jpeg)"), n, || decode_jpeg(bytes, &lim).unwrap());
         if *w >= 640 {
             let target = 320;
-            time(&format!("decode_jpeg_scaled {w}x{h} -> width {target} (decode + box)"), n, || {
+            time(&format!("decode_jpeg_scaled {w}x{h} -> width {target} (checks + DCT)"), n, || {
                 decode_jpeg_scaled(bytes, &lim, target).unwrap()
+            });
+            let factor = scale_for(*w, target);
+            time(&format!("decode_jpeg + box_downscale {w}x{h} -> width {target}"), n, || {
+                box_downscale(&decode_jpeg(bytes, &lim).unwrap(), factor)
             });
             time(&format!("jpeg-decoder 0.3 {w}x{h} full"), n, || {
                 let mut d = jpeg_decoder::Decoder::new(&bytes[..]);

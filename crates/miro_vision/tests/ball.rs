@@ -72,6 +72,30 @@ fn sweep_of_positions_and_sizes() {
 }
 
 #[test]
+fn half_scale_decode_then_detect() {
+    // The Pi path: decode 640x360 at 1/2 in the DCT domain, detect on 320x180, report in full-frame pixels.
+    let mut det = BallDetector::new(BallConfig::default());
+    let mut n = 0;
+    for (k, &r) in [12.0f32, 16.0, 24.0, 40.0, 60.0].iter().enumerate() {
+        for (i, &(x, y)) in
+            [(100.3f32, 80.6f32), (320.0, 180.0), (560.7, 290.2), (r + 2.0, 360.0 - r - 3.0)].iter().enumerate()
+        {
+            let scene = Scene {
+                background: background((k * 4 + i) as u64),
+                balls: vec![BallPlacement::blue([x, y], r)],
+                ..Scene::new(640, 360)
+            };
+            let bytes = encode_jpeg(&render(&scene), 70).unwrap();
+            let (half, scale) = miro_vision::frame::decode_jpeg_scaled(&bytes, &FrameLimits::default(), 320).unwrap();
+            assert_eq!((half.width(), scale), (320, 2));
+            check(det.detect_scaled(&half, scale), [x, y], r, &format!("half scale r={r} at ({x}, {y})"));
+            n += 1;
+        }
+    }
+    assert_eq!(n, 20);
+}
+
+#[test]
 fn clipped_balls() {
     let mut det = BallDetector::new(BallConfig::default());
     let (w, h) = (640u32, 360u32);

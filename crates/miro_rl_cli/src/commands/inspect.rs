@@ -2,30 +2,17 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::fs;
-use std::io;
 use std::path::{Path, PathBuf};
 
 use miro_rl_core::energy;
 use miro_rl_core::policy::softmax;
 use miro_rl_core::qtable::argmax;
-use miro_rl_core::table_file::{TableError, TableFile, TableKind};
-use miro_rl_store::StoreError;
+use miro_rl_core::table_file::{TableFile, TableKind};
 use serde::Serialize;
 
 use super::Io;
 use crate::args::Inspect;
 use crate::error::Result;
-
-/// Reads and checks a table file; errors name the file. Never writes to it.
-pub fn read_table(path: &Path) -> std::result::Result<TableFile, StoreError> {
-    let table_err = |source| StoreError::Table { path: path.to_path_buf(), source };
-    let text = fs::read_to_string(path).map_err(|e| match e.kind() {
-        io::ErrorKind::InvalidData => table_err(TableError::Parse("not UTF-8 text".into())),
-        _ => StoreError::Io { path: path.to_path_buf(), op: "read", source: e },
-    })?;
-    TableFile::from_yaml(&text).map_err(table_err)
-}
 
 /// The report of a table; its JSON form is `inspect --json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -161,7 +148,7 @@ impl InspectReport {
 }
 
 pub fn run(args: &Inspect, io: &mut Io<'_>) -> Result<()> {
-    let f = read_table(&args.table)?;
+    let f = miro_rl_store::read_table_file(&args.table)?;
     let report = InspectReport::new(&args.table, f);
     io.report(args.json, &report, InspectReport::to_text)
 }

@@ -1,18 +1,21 @@
-//! Harness for the ROS integration tests: a roscore of their own, the node binaries as child
+//! Harness for the ROS integration tests: a ROS master of their own, the node binaries as child
 //! processes, and a rosrust client in the test.
 //!
 //! rosrust can be initialised once per process, and each test wants a master of its own, so every
 //! test runs its body in a child process: [`isolated`] re-runs this test binary with a filter that
-//! selects just that test and an environment variable that says "you are the child". The parent
-//! picks a free loopback port and a scratch folder, and kills the child's whole process tree if it
-//! overruns. The child starts `roscore -p PORT`, inits rosrust against it, spawns the nodes and
-//! kills everything on drop (including when an assertion panics).
+//! selects just that test and an environment variable that says "you are the child", in a
+//! process group of its own. The parent picks a free loopback port and a scratch folder. The child
+//! starts `rosmaster --core -p PORT` (the master alone: roscore's roslaunch would put it in a
+//! session of its own), inits rosrust against it, spawns the nodes, and stops them on drop
+//! (including when an assertion panics). Everything the child starts stays in its process group,
+//! so the parent ends whatever is left, on overrun or after the test, by killing that group.
 
 #![allow(dead_code)] // not every test file uses every helper
 
 use std::fmt::Display;
 use std::fs::{self, File};
 use std::net::{TcpListener, TcpStream};
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -29,10 +32,10 @@ const DIR: &str = "MIRO_RL_ROS_TEST_DIR";
 /// What the child prints when the body returned (libtest exits 0 also when the filter matched nothing).
 const PASSED: &str = "MIRO_RL_ROS_TEST_PASSED";
 
-/// The `roscore` executable: `$MIRO_RL_ROSCORE` when set, else /usr/bin first (Debian's ROS),
-/// then PATH, then /opt/ros/*/bin.
-pub fn roscore() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("MIRO_RL_ROSCORE") {
+/// The `rosmaster` executable: `$MIRO_RL_ROSMASTER` when set, else /usr/bin first (Debian's
+/// ROS), then PATH, then /opt/ros/*/bin.
+pub fn rosmaster() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("MIRO_RL_ROSMASTER") {
         return Some(PathBuf::from(p)).filter(|p| p.is_file());
     }
     let mut dirs = vec![PathBuf::from("/usr/bin")];
@@ -40,14 +43,14 @@ pub fn roscore() -> Option<PathBuf> {
     if let Ok(entries) = fs::read_dir("/opt/ros") {
         dirs.extend(entries.filter_map(|e| e.ok()).map(|e| e.path().join("bin")));
     }
-    dirs.into_iter().map(|d| d.join("roscore")).find(|p| p.is_file())
+    dirs.into_iter().map(|d| d.join("rosmaster")).find(|p| p.is_file())
 }
 
 fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).expect("a free loopback port").port()
 }
 
-/// Runs `body` as test `test` in a child process with its own roscore (see the module docs).
+/// Runs `body` as test `test` in a child process with its own master (see the module docs).
 /// `test` must be the name of the `#[test]` function calling this.
 pub fn isolated(test: &str, timeout: Duration, body: impl FnOnce(&mut Graph)) {
     if std::env::var(CHILD).ok().as_deref() == Some(test) {
@@ -58,9 +61,9 @@ pub fn isolated(test: &str, timeout: Duration, body: impl FnOnce(&mut Graph)) {
         println!("{PASSED} {test}");
         return;
     }
-    let core = roscore().unwrap_or_else(|| {
+    let core = rosmaster().unwrap_or_else(|| {
         panic!(
-            "roscore not found (looked at $MIRO_RL_ROSCORE, or in /usr/bin, PATH and /opt/ros/*/bin): the ROS \
+            "rosmaster not found (looked at $MIRO_RL_ROSMASTER, or in /usr/bin, PATH and /opt/ros/*/bin): the ROS \
              integration tests need ROS 1. Install it (scripts/install-deps.sh) or source \
              /opt/ros/<distro>/setup.bash."
         )
@@ -95,6 +98,7 @@ pub fn isolated(test: &str, timeout: Duration, body: impl FnOnce(&mut Graph)) {
         .stdin(Stdio::null())
         .stdout(log.try_clone().unwrap())
         .stderr(log)
+        .process_group(0)
         .spawn()
         .expect("cannot re-run the test binary");
     let start = Instant::now();
@@ -103,12 +107,13 @@ pub fn isolated(test: &str, timeout: Duration, body: impl FnOnce(&mut Graph)) {
             break Some(s);
         }
         if start.elapsed() > timeout {
-            kill_tree(child.id());
-            let _ = child.wait();
             break None;
         }
         std::thread::sleep(Duration::from_millis(50));
     };
+    // The child's group: the child itself on overrun, and anything it left running either way.
+    kill_group(child.id());
+    let _ = child.wait();
     let out = fs::read_to_string(&log_path).unwrap_or_default();
     let ran = out.contains(&format!("{PASSED} {test}"));
     match status {
@@ -133,38 +138,14 @@ pub fn signal(pid: u32, sig: &str) {
         Command::new("kill").args(["-s", sig, &pid.to_string()]).stdout(Stdio::null()).stderr(Stdio::null()).status();
 }
 
-/// Every process below `pid` (children first found, then theirs), read from /proc.
-pub fn descendants(pid: u32) -> Vec<u32> {
-    let mut parent_of = vec![];
-    for e in fs::read_dir("/proc").into_iter().flatten().flatten() {
-        let Some(p) = e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else { continue };
-        let Ok(stat) = fs::read_to_string(e.path().join("stat")) else { continue };
-        // pid (comm) state ppid ...: comm may hold spaces, so split after the last ')'.
-        let ppid = stat.rsplit_once(')').and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok());
-        if let Some(ppid) = ppid {
-            parent_of.push((p, ppid));
-        }
-    }
-    let mut out = vec![];
-    let mut frontier = vec![pid];
-    while let Some(q) = frontier.pop() {
-        for &(p, pp) in &parent_of {
-            if pp == q && !out.contains(&p) {
-                out.push(p);
-                frontier.push(p);
-            }
-        }
-    }
-    out
+/// SIGKILLs every process in process group `pgid`.
+pub fn kill_group(pgid: u32) {
+    signal_group(pgid, "KILL");
 }
 
-/// SIGKILLs `pid` and everything below it.
-pub fn kill_tree(pid: u32) {
-    let below = descendants(pid);
-    signal(pid, "KILL");
-    for p in below {
-        signal(p, "KILL");
-    }
+fn signal_group(pgid: u32, sig: &str) {
+    let group = format!("-{pgid}");
+    let _ = Command::new("kill").args(["-s", sig, "--", &group]).stdout(Stdio::null()).stderr(Stdio::null()).status();
 }
 
 /// Polls `f` every 20 ms until it returns `Some`; panics naming `what` after `timeout`.
@@ -244,38 +225,31 @@ impl Drop for Proc {
         if self.exited().is_some() {
             return;
         }
-        let below = descendants(self.pid());
         signal(self.pid(), "INT");
         if self.wait_exit(Duration::from_secs(5)).is_none() {
             self.kill9();
         }
-        // roslaunch starts rosmaster and rosout in sessions of their own: make sure they are gone.
-        for p in below {
-            if Path::new(&format!("/proc/{p}")).exists() {
-                signal(p, "KILL");
-            }
-        }
     }
 }
 
-/// The test's ROS graph: its roscore, its scratch folder, and the nodes it starts.
+/// The test's ROS graph: its master, its scratch folder, and the nodes it starts.
 pub struct Graph {
     pub dir: PathBuf,
     pub port: u16,
     spawned: usize,
     passed: bool,
-    roscore: Option<Proc>,
+    master: Option<Proc>,
 }
 
 impl Graph {
     fn start() -> Graph {
         let port: u16 = std::env::var(PORT).unwrap().parse().unwrap();
         let dir = PathBuf::from(std::env::var(DIR).unwrap());
-        let log = dir.join("roscore.log");
+        let log = dir.join("rosmaster.log");
         let out = File::create(&log).unwrap();
-        let core = roscore().expect("roscore");
+        let core = rosmaster().expect("rosmaster");
         let child = Command::new(&core)
-            .args(["-p", &port.to_string()])
+            .args(["--core", "-p", &port.to_string()])
             .current_dir(&dir)
             .stdin(Stdio::null())
             .stdout(out.try_clone().unwrap())
@@ -287,13 +261,13 @@ impl Graph {
             port,
             spawned: 0,
             passed: false,
-            roscore: Some(Proc { name: "roscore".into(), child, log, status: None }),
+            master: Some(Proc { name: "rosmaster".into(), child, log, status: None }),
         };
         let start = Instant::now();
         loop {
-            let core = graph.roscore.as_mut().unwrap();
+            let core = graph.master.as_mut().unwrap();
             if let Some(s) = core.exited() {
-                panic!("roscore -p {port} exited ({s}) before the master answered:\n{}", core.log());
+                panic!("rosmaster -p {port} exited ({s}) before the master answered:\n{}", core.log());
             }
             if start.elapsed() > Duration::from_secs(40) {
                 panic!("the master on port {port} did not answer within 40 s:\n{}", core.log());
@@ -333,7 +307,7 @@ impl Drop for Graph {
         if !self.passed {
             eprintln!("scratch folder (node logs, tables) kept: {}", self.dir.display());
         }
-        drop(self.roscore.take());
+        drop(self.master.take());
     }
 }
 
