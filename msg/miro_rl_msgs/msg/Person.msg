@@ -1,5 +1,7 @@
-# A recognised person: published by a face recogniser (the mock robot stands in for one) for as
-# long as the person is in view; the learner treats ~person_timeout seconds of silence as gone.
+# A recognised person: published by the vision node (or, with mock.launch vision:=false, by the
+# mock robot) for as long as the person is in view; the learner treats person_timeout seconds of
+# silence as gone.
 Header header
-string id                  # registered person id: ASCII letters, digits, '-', '_', '.'
+string id                  # enrolled person id: ASCII letters, digits, '-', '_', '.'; or GUEST
+string GUEST=_guest        # a face that matches no one enrolled
 float32 confidence         # 0..1

@@ -211,7 +211,8 @@ impl EngagementLearner {
             Input::PersonSeen(id) => match &mut self.episode {
                 Some(e) if e.seen_as == id => e.last_seen = e.last_seen.max(now),
                 Some(_) => {}
-                None if !self.paused && validate_person_id(&id).is_ok() => {
+                // `_guest` is a recogniser's word for a face that matches no one enrolled.
+                None if !self.paused && (id == GUEST || validate_person_id(&id).is_ok()) => {
                     if let Some(person) = self.table_for(&id) {
                         out.push(Event::EpisodeStarted { person: person.clone() });
                         self.last_person = Some(person.clone());

@@ -125,6 +125,18 @@ fn unknown_faces_never_touch_known_tables() {
 }
 
 #[test]
+fn a_face_the_recogniser_matched_to_no_one_engages_as_the_guest() {
+    for (policy, engaged) in [(UnknownPerson::Guest, true), (UnknownPerson::Ignore, false), (UnknownPerson::Register, false)] {
+        let mut l = learner(policy);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(6);
+        let mut out = vec![];
+        l.handle(Input::PersonSeen(GUEST.into()), 0.0, &mut rng, &mut out);
+        assert_eq!(l.episode().map(|e| e.person.as_str()), engaged.then_some(GUEST), "{policy:?}");
+        assert!(l.model("alice").unwrap().table.rows().flatten().all(|v| *v == 0.0));
+    }
+}
+
+#[test]
 fn bad_ids_are_refused() {
     let mut l = learner(UnknownPerson::Register);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);

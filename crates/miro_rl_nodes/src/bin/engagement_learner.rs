@@ -81,7 +81,9 @@ impl Node {
     }
 
     fn on_person(&mut self, m: miro_rl_msgs::Person) {
-        if let Err(e) = validate_person_id(&m.id) {
+        // `_guest` is the recogniser's word for a face that matches no one enrolled.
+        let valid = if m.id == GUEST { Ok(()) } else { validate_person_id(&m.id) };
+        if let Err(e) = valid {
             self.refused.refuse(format_args!("person message: {e}"));
         } else if !(m.confidence.is_finite() && (0.0..=1.0).contains(&m.confidence)) {
             self.refused.refuse(format_args!("person {}: confidence {} is outside [0, 1]", m.id, m.confidence));
