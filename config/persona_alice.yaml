@@ -2,6 +2,7 @@
 # after detecting a face or tracking a ball, and to track a ball after responding to sound or
 # at the start of an episode.
 name: alice
+faces: [obama2.jpg, obama3.jpg]   # what the mock's cameras show (White House photos, public domain; scripts/fetch-models.sh)
 description: responds-to-sound after ball or face; ball after sound or at the outset (paper Fig. 4)
 likes:                         # motion state -> the action she pats the head for
   inactive: track_ball

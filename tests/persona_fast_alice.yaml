@@ -3,6 +3,7 @@
 # after detecting a face or tracking a ball, and to track a ball after responding to sound or
 # at the start of an episode.
 name: alice
+faces: [obama2.jpg, obama3.jpg]   # White House photos (public domain); enrolled from obama.jpg
 description: responds-to-sound after ball or face; ball after sound or at the outset (paper Fig. 4)
 likes:                         # motion state -> the action she pats the head for
   inactive: track_ball

@@ -2,6 +2,7 @@
 # A synthetic user who likes being looked at: face detection from rest, after a ball and after
 # sound, and sound after a face. He prefers something else from alice in three of four states.
 name: bob
+faces: [biden.jpg]             # White House photo (public domain); the only one: also the one bob is enrolled from
 description: likes the robot to look for his face; answers faces with sound
 likes:
   inactive: detect_face

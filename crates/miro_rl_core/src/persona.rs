@@ -39,6 +39,10 @@ pub struct Persona {
     /// A head pat comes this many seconds after the action starts, uniform in [min, max].
     #[serde(default = "defaults::pat_delay")]
     pub pat_delay: [f64; 2],
+    /// Photos of this person's face (file names, relative to the mock's `~face_dir`), which the
+    /// mock robot's cameras show while the person is in front of it. None: no face is shown.
+    #[serde(default)]
+    pub faces: Vec<String>,
 }
 
 mod defaults {
