@@ -102,6 +102,8 @@ fn start() -> Result<(), StartError> {
     let seed = common::seed()?;
     let rate_hz: f64 = param("~rate", 50.0)?;
     let person_rate: f64 = param("~person_rate", 5.0)?;
+    // false when the mock's cameras show the person and the vision node names them (mock.launch vision:=true).
+    let publish_person: bool = param("~publish_person", true)?;
     let personas = load_personas(&persona_files)?;
     ros_info!(
         "mock MiRo-E /{robot}: sensors at {rate_hz} Hz, battery x{} real time, users: {}",
@@ -118,6 +120,8 @@ fn start() -> Result<(), StartError> {
     });
     let sensors = Sensors::new(&robot)?;
     let person_pub = Topic::<miro_rl_msgs::Person>::new("person", 10)?;
+    let present_pub = Topic::<std_msgs::String>::latched("mock/present")?;
+    let mut shown: Option<Option<String>> = None;
     let summary_pub = Topic::<std_msgs::String>::latched("mock/summary")?;
 
     let c = |t: &str| format!("/{robot}/control/{t}");
@@ -215,7 +219,11 @@ fn start() -> Result<(), StartError> {
         sensors.joints.send(joints);
         sensors.flags.send(std_msgs::UInt32 { data: flags });
         sensors.package.send(package);
-        if let (Some(id), true) = (present, tick % person_every == 0) {
+        if shown.as_ref() != Some(&present) {
+            present_pub.send(std_msgs::String { data: present.clone().unwrap_or_default() });
+            shown = Some(present.clone());
+        }
+        if let (Some(id), true, true) = (present, publish_person, tick % person_every == 0) {
             person_pub.send(miro_rl_msgs::Person { id, confidence: 0.9, ..Default::default() });
         }
         if let Some(text) = text {
