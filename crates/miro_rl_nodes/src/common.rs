@@ -296,6 +296,11 @@ impl<T: rosrust::Message> Topic<T> {
         Ok(t)
     }
 
+    /// How many subscribers are connected (publish what is costly to make only when someone listens).
+    pub fn subscribers(&self) -> usize {
+        self.publisher.subscriber_count()
+    }
+
     pub fn send(&self, msg: T) {
         if let Err(e) = self.publisher.send(msg) {
             let n = self.failures.fetch_add(1, Ordering::Relaxed) + 1;
