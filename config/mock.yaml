@@ -16,3 +16,19 @@ users:
   away_time: 3.0          # s between one person leaving and the next arriving
   pat_time: 0.3           # s a pat lasts
   stroke_time: 1.0        # s the end-signal stroke takes
+publish_ball: false       # true: publish `ball` percepts from the world's geometry (as the vision node would)
+ball_rate: 15.0           # Hz of those
+mics: true                # publish /<robot>/sensors/mics: 40 blocks/s of 4 x 500 samples at 20 kHz
+# The world round the robot, odometry frame (m, rad; miro_e::room::RoomConfig). The cliff sensors,
+# sonar and microphones read it; the body falls (fell=true in mock/summary, and stops) if its centre
+# goes over an edge. An open floor by default: edges: [] (a table top: one {x, y, nx, ny} per edge,
+# the floor ends beyond the line through (x, y) in the direction (nx, ny)).
+world:
+  edges: []
+  walls: []               # {x0, y0, x1, y1} segments the sonar sees
+  obstacles: []           # {x, y, radius}
+  ball: {x: 0.9, y: 0.3}  # the ball on the floor (or null); vx, vy to roll it
+  noise_rms: 60.0         # microphones' background noise, counts of 32768
+  sounds:                 # sound sources: noise bursts (a clap) or a voice-like tone, now and then
+    - {x: 1.0, y: 1.2, z: 0.4, kind: noise, first: 3.0, every: 5.0, duration: 0.2, level: 2500.0}
+    - {x: -0.5, y: -1.0, z: 1.2, kind: voice, first: 5.5, every: 9.0, duration: 0.6, level: 1500.0, f0: 180.0}

@@ -8,13 +8,25 @@ source "$(dirname "$0")/env.sh"
 cd "$MIRO_RL_ROOT"
 cargo build --release --locked -p miro_rl_nodes -p miro_rl_cli --bins
 P="$MIRO_RL_PREFIX"
+# The prefix is replaced whole. MIRO_RL_PREFIX is the user's to set, so only a folder this script
+# made (its marker inside) or the default target/ros is ever deleted.
+P="${P%/}"
+case "$P" in
+  "" | / | "$HOME" | "$MIRO_RL_ROOT") echo "build: refusing to use MIRO_RL_PREFIX=${P:-(empty)} as the prefix" >&2; exit 1 ;;
+esac
+if [ -e "$P" ] && [ ! -e "$P/.miro_rl_prefix" ] && [ "$P" != "$MIRO_RL_ROOT/target/ros" ]; then
+  echo "build: $P exists and was not made by this script (no .miro_rl_prefix in it): not deleting it;" \
+    "remove it yourself or set MIRO_RL_PREFIX to a new folder" >&2
+  exit 1
+fi
 rm -rf "$P"
 mkdir -p "$P/lib/miro_rl" "$P/share/miro_rl" "$P/lib/python3/dist-packages" "$P/bin"
-touch "$P/.catkin"
-for b in battery_learner engagement_learner miro_bridge mock_miro; do
-  cp "target/release/$b" "$P/lib/miro_rl/$b"
+touch "$P/.catkin" "$P/.miro_rl_prefix"
+T="${CARGO_TARGET_DIR:-target}" # cargo's target folder (CARGO_TARGET_DIR when set)
+for b in battery_learner engagement_learner miro_bridge mock_miro hearing; do
+  cp "$T/release/$b" "$P/lib/miro_rl/$b"
 done
-cp target/release/miro-rl "$P/bin/miro-rl"
+cp "$T/release/miro-rl" "$P/bin/miro-rl"
 cp package.xml "$P/share/miro_rl/"
 for d in launch config tests; do ln -s "$MIRO_RL_ROOT/$d" "$P/share/miro_rl/$d"; done
 # Message packages: the .msg files for rospack/rosmsg, Python classes for rostopic and tests.

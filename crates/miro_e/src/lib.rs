@@ -8,12 +8,14 @@
 //! - [`safety`]: cliff, sonar and stale-stream gating applied last to every control frame.
 //! - [`controller`]: the closed-loop behaviours (`handle` / `deadline` / `control`).
 //! - [`view`]: where the head cameras are and point; where the mock's person and ball lie in them.
+//! - [`room`]: the mock's table top, walls, ball and sound sources (cliff and sonar from [`sim`]).
 //! - [`sim`]: a tiny kinematic world that closes the controller's loop in tests and benches.
 
 pub mod behaviour;
 pub mod controller;
 pub mod limits;
 pub mod percept;
+pub mod room;
 pub mod safety;
 pub mod sim;
 pub mod touch;

@@ -9,7 +9,9 @@
 //! Publishes `sound` (miro_rl_msgs/Sound, one per detected onset, stamped with the onset's ROS
 //! time) and `audio_level` (miro_rl_msgs/AudioLevel, at `~level_rate`).
 //!
-//! Params: `~hearing` (miro_hearing::HearingConfig, every key optional; config/hearing.yaml),
+//! Params: `~hearing` (miro_hearing::HearingConfig, every key optional, but `while_moving` and
+//! `refine`, which rosrust cannot read inside a section; config/hearing.yaml), `~while_moving`
+//! (`ignore`, the default, or `flag`),
 //! `~level_rate` (Hz, default 10), `~max_jitter` (s, default 0.1: how far a block's arrival may
 //! stray from 25 ms after the previous one before the stream counts as broken),
 //! `~motors/wheel_speed` (m/s, default 0.01), `~motors/turn_speed` (rad/s, default 0.05),
@@ -190,7 +192,20 @@ fn positive(name: &str, v: f64) -> Result<f64, common::NodeError> {
 }
 
 fn start() -> Result<(), StartError> {
-    let cfg: HearingConfig = common::config_section("~hearing", "hearing")?;
+    let mut cfg: HearingConfig = common::config_section("~hearing", "hearing")?;
+    // rosrust's params cannot carry an enum inside a section: `~while_moving` is read on its own.
+    let while_moving: String = param("~while_moving", "ignore".to_string())?;
+    cfg.while_moving = match while_moving.as_str() {
+        "ignore" => miro_hearing::WhileMoving::Ignore,
+        "flag" => miro_hearing::WhileMoving::Flag,
+        other => {
+            return Err(common::NodeError::BadParam {
+                name: common::resolved("~while_moving"),
+                problem: format!("{other:?} is neither ignore nor flag"),
+            }
+            .into())
+        }
+    };
     let level_rate = positive("~level_rate", param("~level_rate", 10.0)?)?;
     let max_jitter = positive("~max_jitter", param("~max_jitter", 0.1)?)?;
     let thresholds = MotorThresholds {
