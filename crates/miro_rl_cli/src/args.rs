@@ -40,6 +40,9 @@ pub enum RawCommand {
     /// Faces: enroll people from photos into a gallery, identify the faces in photos.
     #[command(subcommand)]
     Face(crate::commands::face::RawFace),
+    /// Ball: find the ball (MiRo's blue toy by default) in images.
+    #[command(subcommand)]
+    Ball(crate::commands::ball::RawBall),
 }
 
 #[derive(Debug, clap::Args)]
@@ -191,6 +194,7 @@ pub enum Args {
     Inspect(Inspect),
     Sound(crate::commands::sound::SoundArgs),
     Face(crate::commands::face::FaceArgs),
+    Ball(crate::commands::ball::BallArgs),
 }
 
 /// The number of worker threads to use when none is asked for: every core.
@@ -252,6 +256,7 @@ impl Args {
             RawCommand::Inspect(r) => Args::Inspect(Inspect { table: r.table, json: r.json }),
             RawCommand::Sound(r) => Args::Sound(crate::commands::sound::SoundArgs::from_raw(r)?),
             RawCommand::Face(r) => Args::Face(crate::commands::face::FaceArgs::from_raw(r)?),
+            RawCommand::Ball(r) => Args::Ball(crate::commands::ball::BallArgs::from_raw(r)?),
         })
     }
 }

@@ -25,6 +25,7 @@ pub fn execute(args: &Args, io: &mut commands::Io<'_>) -> error::Result<()> {
         Args::Inspect(a) => commands::inspect::run(a, io),
         Args::Sound(a) => commands::sound::run(a, io),
         Args::Face(a) => commands::face::run(a, io),
+        Args::Ball(a) => commands::ball::run(a, io),
     }
 }
 

@@ -2,6 +2,7 @@
 //! struct that serialises to the `--json` form) and prints it; files are read and written
 //! through `miro_rl_store`.
 
+pub mod ball;
 pub mod energy;
 pub mod engagement;
 pub mod face;
