@@ -109,8 +109,9 @@ fn launch_params(data: &Path) -> Vec<(String, Value)> {
 }
 
 fn energy_table_q(path: &Path) -> (Vec<f64>, Vec<f64>) {
-    let (_, table) = miro_rl_store::load_table(path, TableKind::Energy, &energy::state_labels(), &energy::action_labels())
-        .unwrap_or_else(|e| panic!("the energy table does not load: {e}"));
+    let (_, table) =
+        miro_rl_store::load_table(path, TableKind::Energy, &energy::state_labels(), &energy::action_labels())
+            .unwrap_or_else(|e| panic!("the energy table does not load: {e}"));
     let (p, d) = energy::playing_q(&table);
     (p.to_vec(), d.to_vec())
 }
@@ -227,8 +228,14 @@ fn suite_recovers_from_master_restarts() {
                 let (p, d) = energy_table_q(&table);
                 // The new learner may have learned and saved since: compare only if it has not.
                 let new_first = fresh.as_ref().and_then(|f| f.msgs.lock().unwrap().first().map(|(_, m)| m.clone()));
-                if new_first.is_some_and(|s| s.online_updates == 0) || (p.clone(), d.clone()) == (last.q_play.clone(), last.q_dock.clone()) {
-                    assert_eq!((p, d), (last.q_play.clone(), last.q_dock.clone()), "restart {round}: the saved table is not the old learner's last");
+                if new_first.is_some_and(|s| s.online_updates == 0)
+                    || (p.clone(), d.clone()) == (last.q_play.clone(), last.q_dock.clone())
+                {
+                    assert_eq!(
+                        (p, d),
+                        (last.q_play.clone(), last.q_dock.clone()),
+                        "restart {round}: the saved table is not the old learner's last"
+                    );
                     checked_tables += 1;
                 }
             }

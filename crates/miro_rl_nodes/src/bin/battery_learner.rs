@@ -173,6 +173,10 @@ fn start() -> Result<(), StartError> {
         n.save()?;
         n.publish_status();
     }
+    // The save timer starts before learning does (with the subscriptions), so that a kill -9
+    // loses at most one save period of learning, the first period included.
+    let clock = common::Clock::start();
+    let mut saves = Every::new(save_period);
     let n = node.clone();
     let _battery = rosrust::subscribe("battery_voltage", 10, move |m: std_msgs::Float32| n.lock().on_voltage(m.data))?;
     let n = node.clone();
@@ -185,8 +189,6 @@ fn start() -> Result<(), StartError> {
     let n = node.clone();
     let _freeze = rosrust::service::<std_srvs::SetBool, _>("~freeze", move |r| Ok(set_bool(n.lock().freeze(r.data))))?;
 
-    let clock = common::Clock::start();
-    let mut saves = Every::new(save_period);
     let rate = rosrust::rate(status_rate.clamp(0.1, 50.0));
     while rosrust::is_ok() {
         rate.sleep();

@@ -196,7 +196,11 @@ impl Core {
             .spawn()
             .expect("cannot start roscore");
         let pid = poll(Duration::from_secs(40), || env.master_pid()).unwrap_or_else(|| {
-            panic!("the master on port {} did not answer within 40 s (roscore.{n}.log in {})", env.port, env.dir.display())
+            panic!(
+                "the master on port {} did not answer within 40 s (roscore.{n}.log in {})",
+                env.port,
+                env.dir.display()
+            )
         });
         Core { child, pid }
     }
