@@ -4,7 +4,7 @@
 //!   cargo run --release -p miro_face_dlib --example box_mapping
 
 use miro_face_dlib::{find_models_dir, find_test_images_dir, BoxMapping, DlibEncoder, DlibHog};
-use miro_vision::face::{decode_photo, DetectorConfig, Embedding, FaceBox, FaceDetector, FaceEncoder, Metric};
+use miro_vision::face::{decode_photo, DetectorConfig, Embedding, FaceDetector, FaceEncoder, Metric};
 
 const PHOTOS: [(&str, &str); 4] =
     [("obama.jpg", "obama"), ("obama2.jpg", "obama"), ("obama3.jpg", "obama"), ("biden.jpg", "biden")];
@@ -91,5 +91,4 @@ fn main() {
         }
     }
     println!("lowest mean same-person distance: {:?}", best.1);
-    let _ = FaceBox::new(0.0, 0.0, 1.0, 1.0);
 }
