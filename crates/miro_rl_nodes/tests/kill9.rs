@@ -109,6 +109,9 @@ fn kill_loop<T: rosrust::Message>(
         // The kill comes at a random moment from just after the start to well into learning.
         let delay = Duration::from_secs_f64(rng.uniform() * 1.5);
         std::thread::sleep(delay);
+        if let Some(s) = node.exited() {
+            panic!("{name}: start {k} exited ({s}) before it was killed:\n{}", node.log());
+        }
         let target = (rng.next() % 3) as usize; // 0: worker, 1: supervisor, 2: both
         let worker = node.worker();
         let t_kill = Instant::now();
@@ -242,7 +245,7 @@ fn learners_come_back_from_kill_9() {
         "_status_rate:=50",
     ]);
     let engagement_args =
-        a(&["_engagement:={persons: [alice], unknown_person: ignore}", "_status_rate:=50", "_person_timeout:=5.0"]);
+        a(&["_engagement:={persons: [alice], unknown_person: ignore, person_timeout: 5.0}", "_status_rate:=50"]);
     let energy_path = data.join("energy.yaml");
     let alice_path = data.join("engagement_alice.yaml");
     let seed = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos() as u64;
