@@ -1,10 +1,9 @@
-//! The robot's behaviours as commands: what the bridge sends to `control/*` for each one.
-//! First versions are simple open-loop motions; go to dock drives to a configured place on
-//! odometry (MiRo-E has no dock: it "goes to charge" by driving there and asking for a charge).
+//! The robot's behaviours, the control frame (`Command`) the bridge sends to `control/*`, the
+//! body pose, and where the dock is (MiRo-E has no dock: it "goes to charge" by driving to a
+//! configured place on odometry and asking for a charge). What each behaviour does, closed-loop
+//! on the percepts, is [`crate::controller`].
 
 use serde::{Deserialize, Serialize};
-
-use crate::limits::{clamp_cosmetic, clamp_joints, clip_velocity, illum_word, COSMETIC_DEFAULT, JOINT_DEFAULT};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -122,110 +121,5 @@ impl miro_rl_core::config::Validate for DockConfig {
 impl DockConfig {
     pub fn distance(&self, pose: &Pose) -> f64 {
         (self.x - pose.x).hypot(self.y - pose.y)
-    }
-}
-
-fn wrap(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI
-}
-
-/// The command for `behaviour`, `t` seconds after it started, at `pose`.
-pub fn command(behaviour: Behaviour, t: f64, pose: &Pose, dock: &DockConfig) -> Command {
-    let mut joints = JOINT_DEFAULT;
-    let mut cosmetic = COSMETIC_DEFAULT;
-    let (mut v, mut w) = (0.0, 0.0);
-    let mut brightness = 200u8;
-    match behaviour {
-        Behaviour::Idle => brightness = 0,
-        Behaviour::Play => {
-            v = 0.12;
-            w = 0.6;
-            cosmetic[1] = 0.5 + 0.4 * (4.0 * t).sin(); // wag
-        }
-        Behaviour::TrackBall => {
-            // Look down and sweep the head for the ball, creeping forward.
-            joints[1] = 45f64.to_radians();
-            joints[2] = 0.6 * (1.2 * t).sin();
-            v = 0.05;
-            w = 0.4 * (0.6 * t).sin();
-        }
-        Behaviour::RespondToSound => {
-            // Ears up, turn one way then the other towards where a sound could be.
-            cosmetic[4] = 0.8;
-            cosmetic[5] = 0.8;
-            w = 1.2 * (0.8 * t).sin();
-            joints[2] = 0.3 * (0.8 * t).sin();
-        }
-        Behaviour::DetectFace => {
-            // Head up, slow scan at face height, wheels still.
-            joints[1] = 15f64.to_radians();
-            joints[3] = (-15f64).to_radians();
-            joints[2] = 0.8 * (0.5 * t).sin();
-            cosmetic[2] = 0.0;
-            cosmetic[3] = 0.0;
-        }
-        Behaviour::GoToDock => {
-            let heading = (dock.y - pose.y).atan2(dock.x - pose.x);
-            let err = wrap(heading - pose.theta);
-            w = 2.0 * err;
-            v = if err.abs() < 0.5 && dock.distance(pose) > dock.radius { dock.speed } else { 0.0 };
-            brightness = if (2.0 * t).sin() > 0.0 { 255 } else { 80 };
-        }
-        Behaviour::Docked => {
-            cosmetic[0] = 0.6; // droop
-            cosmetic[2] = 0.6;
-            cosmetic[3] = 0.6;
-            joints[1] = 55f64.to_radians();
-            brightness = 60;
-        }
-    }
-    let (linear, angular) = clip_velocity(v, w);
-    Command {
-        linear,
-        angular,
-        joints: clamp_joints(joints),
-        cosmetic: clamp_cosmetic(cosmetic),
-        illum: [illum_word(brightness, behaviour.colour()); 6],
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::limits::{JOINT_MAX, JOINT_MIN, MAX_ANGULAR, MAX_LINEAR};
-
-    #[test]
-    fn every_command_is_inside_the_limits_and_shows_its_behaviour() {
-        let dock = DockConfig::default();
-        for b in Behaviour::ALL {
-            for i in 0..200 {
-                let t = i as f64 * 0.1;
-                let pose = Pose { x: (t * 3.1).sin() * 2.0, y: (t * 1.7).cos() * 2.0, theta: t };
-                let c = command(b, t, &pose, &dock);
-                assert!(c.linear.abs() <= MAX_LINEAR && c.angular.abs() <= MAX_ANGULAR);
-                for j in 0..4 {
-                    assert!(c.joints[j] >= JOINT_MIN[j] && c.joints[j] <= JOINT_MAX[j]);
-                }
-                assert!(c.cosmetic.iter().all(|x| (0.0..=1.0).contains(x)));
-                assert_eq!(Behaviour::from_illum(&c.illum), Some(b), "{b:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn go_to_dock_gets_there() {
-        let dock = DockConfig::default();
-        let mut pose = Pose { x: 1.5, y: -0.8, theta: 2.0 };
-        let dt = 0.02;
-        let mut t = 0.0;
-        while dock.distance(&pose) > dock.radius && t < 60.0 {
-            let c = command(Behaviour::GoToDock, t, &pose, &dock);
-            pose.theta += c.angular * dt;
-            pose.x += c.linear * pose.theta.cos() * dt;
-            pose.y += c.linear * pose.theta.sin() * dt;
-            t += dt;
-        }
-        assert!(dock.distance(&pose) <= dock.radius, "still {} m away after {t} s", dock.distance(&pose));
     }
 }

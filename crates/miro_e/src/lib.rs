@@ -2,7 +2,7 @@
 //!
 //! - [`limits`]: command limits, array layouts, sane battery readings.
 //! - [`touch`]: touch bitmasks to head pats, body pats and the end signal (a back stroke).
-//! - [`behaviour`]: each behaviour as a control frame; driving to the dock on odometry.
+//! - [`behaviour`]: the behaviours, the control frame, the pose and the dock.
 //! - [`world`]: the mock robot's body, battery and scripted users.
 //! - [`percept`]: ball, face and sound percepts and the sensor readings the controller uses.
 //! - [`safety`]: cliff, sonar and stale-stream gating applied last to every control frame.

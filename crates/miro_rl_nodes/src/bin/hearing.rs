@@ -187,7 +187,10 @@ fn positive(name: &str, v: f64) -> Result<f64, common::NodeError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(common::NodeError::BadParam { name: common::resolved(name), problem: format!("{v} is not a positive number") })
+        Err(common::NodeError::BadParam {
+            name: common::resolved(name),
+            problem: format!("{v} is not a positive number"),
+        })
     }
 }
 

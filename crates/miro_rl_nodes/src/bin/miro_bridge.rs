@@ -222,7 +222,9 @@ impl Bridge {
 
     fn on_joints(&mut self, m: &sensor_msgs::JointState) {
         match m.position[..] {
-            [_, lift, yaw, pitch] => self.feed(Input::Joints(JointReading { lift, yaw, pitch, t: stamp_of(&m.header) })),
+            [_, lift, yaw, pitch] => {
+                self.feed(Input::Joints(JointReading { lift, yaw, pitch, t: stamp_of(&m.header) }))
+            }
             _ => self.refused.refuse(format_args!("kinematic_joints: {} positions, expected 4", m.position.len())),
         }
     }
@@ -438,8 +440,7 @@ fn start() -> Result<(), StartError> {
     let _joints =
         rosrust::subscribe(&sensor("kinematic_joints"), 5, move |m: sensor_msgs::JointState| b.lock().on_joints(&m))?;
     let b = bridge.clone();
-    let _cliff =
-        rosrust::subscribe(&sensor("cliff"), 5, move |m: std_msgs::Float32MultiArray| b.lock().on_cliff(&m))?;
+    let _cliff = rosrust::subscribe(&sensor("cliff"), 5, move |m: std_msgs::Float32MultiArray| b.lock().on_cliff(&m))?;
     let b = bridge.clone();
     let _sonar = rosrust::subscribe(&sensor("sonar"), 5, move |m: sensor_msgs::Range| b.lock().on_sonar(&m))?;
     let b = bridge.clone();

@@ -407,7 +407,9 @@ fn start() -> Result<(), StartError> {
             sensors.odom.send(odom);
         }
         if !paused.cliff {
-            sensors.cliff.send(std_msgs::Float32MultiArray { data: vec![cliff.left, cliff.right], ..Default::default() });
+            sensors
+                .cliff
+                .send(std_msgs::Float32MultiArray { data: vec![cliff.left, cliff.right], ..Default::default() });
         }
         if !paused.sonar {
             sensors.sonar.send(sensor_msgs::Range {
