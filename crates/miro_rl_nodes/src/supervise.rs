@@ -701,7 +701,8 @@ pub fn supervise(default_name: &str) -> i32 {
                 }
             }
         }
-        std::thread::sleep(Duration::from_millis(20));
+        // Signals, the worker's exit and the next poll are seen within 50 ms.
+        std::thread::sleep(Duration::from_millis(50));
     }
 }
 
