@@ -15,4 +15,6 @@ export CMAKE_PREFIX_PATH="$MIRO_RL_PREFIX${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PAT
 export ROS_PACKAGE_PATH="$MIRO_RL_PREFIX/share${ROS_PACKAGE_PATH:+:$ROS_PACKAGE_PATH}"
 export PYTHONPATH="$MIRO_RL_PREFIX/lib/python3/dist-packages${PYTHONPATH:+:$PYTHONPATH}"
 if [ -z "${ROS_IP:-}" ] && [ -z "${ROS_HOSTNAME:-}" ]; then export ROS_HOSTNAME=localhost; fi
+# The face photos scripts/fetch-models.sh leaves in its cache: the mock's cameras show them.
+export MIRO_RL_TEST_IMAGES="${MIRO_RL_TEST_IMAGES:-${MIRO_RL_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/miro_rl}/test_images}"
 export ROS_MASTER_URI="${ROS_MASTER_URI:-http://localhost:11311}"
