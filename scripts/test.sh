@@ -14,6 +14,12 @@ bash "$here/build.sh" || exit 1
 source "$here/env.sh"
 cd "$MIRO_RL_ROOT"
 export ROS_HOME="${ROS_HOME:-$(mktemp -d)}"
+# The vision rostests' gallery: alice and bob enrolled from photos other than the ones the mock shows
+# (bob has only one), made the way a researcher enrolls the participants of a trial.
+export MIRO_RL_GALLERY="$ROS_HOME/test_gallery.yaml"
+rm -f "$MIRO_RL_GALLERY"
+"$MIRO_RL_PREFIX/bin/miro-rl" face enroll --gallery "$MIRO_RL_GALLERY" --id alice "$MIRO_RL_TEST_IMAGES/obama.jpg" >/dev/null || exit 1
+"$MIRO_RL_PREFIX/bin/miro-rl" face enroll --gallery "$MIRO_RL_GALLERY" --id bob "$MIRO_RL_TEST_IMAGES/biden.jpg" >/dev/null || exit 1
 
 passed=0
 failed=0
