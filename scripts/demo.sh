@@ -29,6 +29,14 @@ if ! rosnode list >/dev/null 2>&1; then
   pids+=($!)
   for _ in $(seq 50); do rosnode list >/dev/null 2>&1 && break; sleep 0.2; done
 fi
+# The mock's cameras show alice and bob (real photos); the vision node knows them from this gallery,
+# enrolled from other photos as a researcher would (miro-rl face enroll). Kept across runs.
+gallery="$ROS_HOME/miro_rl/$robot/gallery.yaml"
+if [ ! -f "$gallery" ]; then
+  mkdir -p "$(dirname "$gallery")"
+  "$MIRO_RL_PREFIX/bin/miro-rl" face enroll --gallery "$gallery" --id alice "$MIRO_RL_TEST_IMAGES/obama.jpg"
+  "$MIRO_RL_PREFIX/bin/miro-rl" face enroll --gallery "$gallery" --id bob "$MIRO_RL_TEST_IMAGES/biden.jpg"
+fi
 echo "demo: roslaunch output goes to $ROS_HOME/roslaunch.out"
 roslaunch miro_rl mock.launch robot:="$robot" battery_time_scale:=600 output:=log "${@:2}" >"$ROS_HOME/roslaunch.out" 2>&1 &
 pids=($! "${pids[@]}")
