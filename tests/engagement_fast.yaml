@@ -9,5 +9,8 @@ engagement:
   head_pat_reward: 10.0
   action_duration: 1.2
   reward_window: 0.4
+  # Seconds without a `person` message before the person has left (the episode ends): a face
+  # leaves the cameras' view now and then while the robot tracks a ball or turns to a sound.
+  person_timeout: 3.0
   unknown_person: guest
   persons: [alice, bob]
