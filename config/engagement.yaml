@@ -9,10 +9,10 @@ engagement:
   head_pat_reward: 10.0
   action_duration: 4.0         # seconds one action runs (ours)
   reward_window: 1.5           # seconds after it ends that a head pat still rewards it (ours)
-  # A face that is not a registered person: guest (learn in a shared `_guest` table),
-  # ignore (do not engage), or register (give the newcomer a table of their own).
   # Seconds without a `person` message before the person has left (the episode ends): a face
   # leaves the cameras' view now and then while the robot tracks a ball or turns to a sound.
   person_timeout: 5.0
+  # A face that is not a registered person: guest (learn in a shared `_guest` table),
+  # ignore (do not engage), or register (give the newcomer a table of their own).
   unknown_person: guest
   persons: [alice, bob]        # registered persons: one table each
