@@ -6,6 +6,7 @@
 //!   a table of the expected kind and labels.
 
 pub mod gallery;
+pub mod photo;
 
 use std::fs::{self, File};
 use std::io::{self, Write};

@@ -20,7 +20,8 @@ use image::RgbImage;
 use miro_face_dlib::{find_models_dir, DlibEncoder};
 use miro_rl_core::engagement::validate_person_id;
 use miro_rl_store::gallery::{load_gallery, load_gallery_if_present, save_gallery, GalleryFileError};
-use miro_vision::face::{decode_photo, Detection, DetectorConfig, Embedding, FaceDetector, FaceEncoder};
+use miro_rl_store::photo::load_photo;
+use miro_vision::face::{Detection, DetectorConfig, Embedding, FaceDetector, FaceEncoder};
 use miro_vision::gallery::Gallery;
 use serde::Serialize;
 
@@ -158,8 +159,7 @@ fn open_encoder(models: Option<&Path>) -> Result<DlibEncoder> {
 }
 
 fn read_photo(path: &Path) -> Result<RgbImage> {
-    let bytes = std::fs::read(path).map_err(|e| CliError::usage(format!("cannot read {}: {e}", path.display())))?;
-    decode_photo(&bytes).map_err(|e| CliError::usage(format!("{}: {e}", path.display())))
+    load_photo(path).map_err(|e| CliError::usage(miro_rl_core::error::Chain(&e).to_string()))
 }
 
 #[derive(Debug, Serialize)]
@@ -437,7 +437,7 @@ mod tests {
         assert!(!g.exists(), "nothing may be saved");
 
         // Two faces side by side.
-        let photo = decode_photo(&std::fs::read(images().join("obama.jpg")).unwrap()).unwrap();
+        let photo = load_photo(&images().join("obama.jpg")).unwrap();
         let mut two = image::RgbImage::new(photo.width() * 2, photo.height());
         image::imageops::overlay(&mut two, &photo, 0, 0);
         image::imageops::overlay(&mut two, &photo, photo.width() as i64, 0);
