@@ -28,6 +28,11 @@ if ! rosnode list >/dev/null 2>&1; then
   roscore -p "$port" >"$ROS_HOME/roscore.out" 2>&1 &
   pids+=($!)
   for _ in $(seq 50); do rosnode list >/dev/null 2>&1 && break; sleep 0.2; done
+  if ! rosnode list >/dev/null 2>&1; then
+    echo "demo: the roscore on port $port did not answer within 10 s; its output:" >&2
+    cat "$ROS_HOME/roscore.out" >&2
+    exit 1
+  fi
 fi
 # The mock's cameras show alice and bob (real photos); the vision node knows them from this gallery,
 # enrolled from other photos as a researcher would (miro-rl face enroll). Kept across runs.

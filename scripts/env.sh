@@ -8,8 +8,10 @@ for setup in /opt/ros/*/setup.bash; do
   # shellcheck disable=SC1090
   [ -f "$setup" ] && [ -z "${ROS_DISTRO:-}" ] && source "$setup"
 done
-# ROS tools with `#!/usr/bin/env python3` need the system Python (it has rospy), not pyenv's.
-export PYENV_VERSION=system
+# ROS tools with `#!/usr/bin/env python3` need the system Python (it has rospy), not pyenv's. The
+# suite's own scripts select it; a shell that sources this file keeps its own pyenv choice (if
+# pyenv is in the way there, run ROS tools as `PYENV_VERSION=system roslaunch ...`).
+case "$0" in */scripts/*.sh | scripts/*.sh) export PYENV_VERSION=system ;; esac
 case ":$PATH:" in *":/usr/bin:"*) ;; *) PATH="/usr/bin:$PATH" ;; esac
 export CMAKE_PREFIX_PATH="$MIRO_RL_PREFIX${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export ROS_PACKAGE_PATH="$MIRO_RL_PREFIX/share${ROS_PACKAGE_PATH:+:$ROS_PACKAGE_PATH}"

@@ -2,7 +2,12 @@
 """Bad input on the suite's topics: NaN, negative and absurd battery voltages; touch bitmasks
 with undefined bits; a 1 kHz flood of touch readings; empty, malformed and unknown person ids;
 touch events of an unknown kind; control arrays of the wrong length. Every node keeps running
-(each still answers good input afterwards), counts what it refused, and learns nothing from it."""
+(each still answers good input afterwards), counts what it refused, and learns nothing from it.
+
+Each test stands alone: it sets up the state it needs (a battery level, no episode under way)
+and asserts that premise instead of assuming an earlier test left it, so the tests pass or fail
+the same in any order; a missing premise (a table that should exist, a status that never comes)
+is a failure, not a skip."""
 import math
 import os
 import shutil
@@ -17,15 +22,9 @@ from miro_rl_msgs.msg import EnergyDecision, EnergyStatus, EngagementStatus, Per
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray, String, UInt16, UInt32MultiArray
 
-from helpers import report, Latest, parse_summary, wait_for
+from helpers import report, Latest, parse_summary, publisher as pub, wait_for
 
 BAD_VOLTAGES = [float("nan"), float("inf"), float("-inf"), -4.8, 0.0, 1e9, 250.0]
-
-
-def pub(topic, cls):
-    p = rospy.Publisher(topic, cls, queue_size=100)
-    wait_for(lambda: p.get_num_connections() > 0, 10)
-    return p
 
 
 class BadInput(unittest.TestCase):
@@ -48,7 +47,16 @@ class BadInput(unittest.TestCase):
             self.voltage.publish(Float32(v))
             time.sleep(0.01)
 
-    def test_1_battery_voltages(self):
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(rospy.get_param("~data_dir"), ignore_errors=True)
+
+    def no_episode(self):
+        """No episode under way (the last person's timeout has passed), or the test fails."""
+        self.assertTrue(wait_for(lambda: self.engagement.msg.person == "", 10),
+                        "an episode with %r is still under way" % self.engagement.msg.person)
+
+    def test_battery_voltages(self):
         self.send_voltage(5.1, 30)
         self.assertTrue(wait_for(lambda: self.energy.msg.level == 5, 5), "good 5.1 V reading not followed")
         before = self.energy.msg
@@ -65,7 +73,7 @@ class BadInput(unittest.TestCase):
         self.assertEqual(list(after.q_play), list(before.q_play))
         self.assertTrue(math.isfinite(after.voltage) and abs(after.voltage - 5.1) < 0.05, after.voltage)
 
-    def test_2_robot_battery_messages(self):
+    def test_robot_battery_messages(self):
         n = self.relayed.count
         for v in BAD_VOLTAGES:
             for _ in range(5):
@@ -79,7 +87,7 @@ class BadInput(unittest.TestCase):
         self.assertTrue(wait_for(lambda: self.relayed.count > n, 5), "the bridge stopped relaying")
         self.assertAlmostEqual(self.relayed.msg.data, 5.05, places=3)
 
-    def test_3_touch_bitmasks(self):
+    def test_touch_bitmasks(self):
         n = self.touch.count
         for _ in range(20):
             self.head.publish(UInt16(0xC000))
@@ -108,7 +116,8 @@ class BadInput(unittest.TestCase):
         self.assertTrue(wait_for(lambda: self.touch.count > n, 3), "the bridge stopped reporting pats")
         self.assertEqual(self.touch.msg.kind, "head_pat")
 
-    def test_4_person_ids_and_touch_kinds(self):
+    def test_person_ids_and_touch_kinds(self):
+        self.no_episode()
         before = self.engagement.msg
         bad = [Person(id="", confidence=0.9), Person(id="../../etc/passwd", confidence=0.9),
                Person(id="al ice", confidence=0.9), Person(id="x" * 300, confidence=0.9),
@@ -134,13 +143,15 @@ class BadInput(unittest.TestCase):
         self.assertNotIn("mallory", s.persons)
         data_dir = rospy.get_param("~data_dir")
         self.assertFalse(os.path.exists(os.path.join(data_dir, "engagement_mallory.yaml")))
+        # Registered persons get a table at start, saved at once: it must exist and still be blank.
         alice = os.path.join(data_dir, "engagement_alice.yaml")
-        if os.path.exists(alice):  # registered persons get a table at once: it must still be blank
-            with open(alice) as fh:
-                table = yaml.safe_load(fh)
-            self.assertTrue(all(q == 0 for row in table["q"] for q in row), table["q"])
+        self.assertTrue(os.path.isfile(alice), "%s is missing: the learner saves every table at start" % alice)
+        with open(alice) as fh:
+            table = yaml.safe_load(fh)
+        self.assertEqual(table["person"], "alice")
+        self.assertTrue(all(q == 0 for row in table["q"] for q in row), table["q"])
 
-    def test_5_control_arrays(self):
+    def test_control_arrays(self):
         summary = Latest("/rogue/mock/summary", String)
         self.assertTrue(wait_for(lambda: summary.msg, 10), "no summary from the rogue mock")
         before = parse_summary(summary.msg.data)["rejected_controls"]
@@ -162,15 +173,18 @@ class BadInput(unittest.TestCase):
         self.assertEqual(parse_summary(summary.msg.data)["rejected_controls"], n, "good controls refused")
         report("rogue mock refused %d wrong-length control arrays" % (n - before))
 
-    def test_6_still_deciding(self):
-        # After all that the battery learner still decides from good readings: 4.3 V is level 1.
+    def test_still_deciding(self):
+        # The battery learner decides from good readings whatever came before: 4.3 V is level 1.
+        self.send_voltage(5.1, 30)
+        self.assertTrue(wait_for(lambda: self.energy.msg.level == 5, 5), "good 5.1 V reading not followed")
+        self.assertTrue(wait_for(lambda: self.decision.msg and self.decision.msg.action == "play", 5),
+                        "no play decision at 5.1 V")
         for _ in range(40):
             self.battery.publish(BatteryState(voltage=4.3))
             time.sleep(0.02)
         self.assertTrue(wait_for(lambda: self.decision.msg and self.decision.msg.action == "go_to_dock", 5),
                         "no go-to-dock decision at 4.3 V")
         report("decision at 4.3 V: " + self.decision.msg.reason)
-        shutil.rmtree(rospy.get_param("~data_dir"), ignore_errors=True)
 
 
 if __name__ == "__main__":

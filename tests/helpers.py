@@ -26,6 +26,14 @@ def wait_for(predicate, timeout, step=0.05):
     return value
 
 
+def publisher(topic, cls, queue_size=100, latch=False):
+    """A publisher, once something subscribes to it (waits up to 10 s; the test fails later, on
+    its own assertions, if nothing does)."""
+    p = rospy.Publisher(topic, cls, queue_size=queue_size, latch=latch)
+    wait_for(lambda: p.get_num_connections() > 0, 10)
+    return p
+
+
 def parse_summary(text):
     out = {}
     for kv in text.split():

@@ -11,9 +11,9 @@
 //! - [`error`]: how an error is printed with its causes.
 
 pub mod config;
-pub mod error;
 pub mod energy;
 pub mod engagement;
+pub mod error;
 pub mod persona;
 pub mod policy;
 pub mod qtable;

@@ -32,7 +32,7 @@ fn threshold_inverts_between_levels_2_and_1_for_95_percent_of_1000_seeds() {
     for seed in 0..seeds {
         let t = energy::train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed)).table;
         let (play, dock) = energy::playing_q(&t);
-        let inverted = dock[1] > play[1] && (2..energy::LEVELS).all(|l| play[l] > dock[l]);
+        let inverted = energy::paper_inversion(&play, &dock);
         hits += inverted as u32;
         counts[energy::threshold_level(&t).map_or(7, usize::from)] += 1;
     }

@@ -22,37 +22,34 @@ use std::time::{Duration, Instant};
 
 use miro_rl_nodes::msgs::{miro_rl_msgs, std_msgs};
 
+/// Pat-to-action latency of miro_bridge + engagement_learner (see the file's docs).
+#[derive(Debug, clap::Parser)]
+#[command(name = "bench_ros")]
 struct Opts {
+    /// Namespace the nodes run in.
+    #[arg(long, default_value = "/lat", value_parser = |s: &str| Ok::<_, String>(s.trim_end_matches('/').to_string()))]
     ns: String,
-    pats: usize,
+    /// Head pats to time.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+    pats: u64,
+    /// How long each pat holds the pad, ms.
+    #[arg(long = "hold-ms", default_value = "20", value_parser = millis)]
     hold: Duration,
+    /// Release time between pats, ms (must exceed the bridge's touch debounce).
+    #[arg(long = "gap-ms", default_value = "40", value_parser = millis)]
     gap: Duration,
+    /// The person id kept in view.
+    #[arg(long, default_value = "alice")]
     person: String,
 }
 
-fn opts() -> Result<Opts, String> {
-    let mut o = Opts {
-        ns: "/lat".into(),
-        pats: 1000,
-        hold: Duration::from_millis(20),
-        gap: Duration::from_millis(40),
-        person: "alice".into(),
-    };
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.contains(":=")).collect();
-    let mut it = args.iter();
-    while let Some(k) = it.next() {
-        let v = it.next().ok_or_else(|| format!("{k} needs a value"))?;
-        let ms = || v.parse::<u64>().map(Duration::from_millis).map_err(|e| format!("{k} {v}: {e}"));
-        match k.as_str() {
-            "--ns" => o.ns = v.trim_end_matches('/').to_string(),
-            "--pats" => o.pats = v.parse().map_err(|e| format!("--pats {v}: {e}"))?,
-            "--hold-ms" => o.hold = ms()?,
-            "--gap-ms" => o.gap = ms()?,
-            "--person" => o.person = v.clone(),
-            _ => return Err(format!("unknown option {k}")),
-        }
-    }
-    Ok(o)
+fn millis(s: &str) -> Result<Duration, String> {
+    s.parse::<u64>().map(Duration::from_millis).map_err(|e| format!("{s:?}: {e}"))
+}
+
+/// The options; ROS remappings (`name:=value`) on the command line are left to rosrust.
+fn opts() -> Opts {
+    <Opts as clap::Parser>::parse_from(std::env::args().filter(|a| !a.contains(":=")))
 }
 
 enum Seen {
@@ -121,10 +118,7 @@ fn report(name: &str, mut ms: Vec<f64>) {
 }
 
 fn main() {
-    let o = opts().unwrap_or_else(|e| {
-        eprintln!("bench_ros: {e}");
-        std::process::exit(2);
-    });
+    let o = opts();
     if let Err(e) = rosrust::try_init("bench_ros") {
         eprintln!("bench_ros: cannot reach the ROS master: {e}");
         std::process::exit(1);
@@ -176,7 +170,7 @@ fn main() {
     std::thread::sleep(Duration::from_millis(300));
     while rx.try_recv().is_ok() {}
 
-    let mut action_ms = Vec::with_capacity(o.pats);
+    let mut action_ms = Vec::with_capacity(o.pats as usize);
     let mut pairing = Pairing::default();
     let mut lost = 0usize;
     let begun = Instant::now();

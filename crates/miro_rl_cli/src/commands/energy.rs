@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use miro_rl_core::energy::{self, EnergyConfig, EnergyFile, Trained, LEVELS};
+use miro_rl_core::energy::{self, crossing, paper_inversion, EnergyConfig, EnergyFile, Preferred, Trained, LEVELS};
 use miro_rl_core::table_file::TableFile;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -25,36 +25,6 @@ pub fn load_config(path: Option<&Path>) -> Result<EnergyConfig> {
 /// One training from `seed`.
 pub fn train(cfg: &EnergyConfig, seed: u64) -> Trained {
     energy::train(cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed))
-}
-
-/// Which action the playing state prefers at a level.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Preferred {
-    Play,
-    GoToDock,
-    /// Equal values: at level 0 (a flat battery ends the episode, so it is never acted from).
-    Tie,
-}
-
-impl Preferred {
-    fn of(play: f64, dock: f64) -> Self {
-        if dock > play {
-            Preferred::GoToDock
-        } else if play > dock {
-            Preferred::Play
-        } else {
-            Preferred::Tie
-        }
-    }
-
-    pub fn label(self) -> &'static str {
-        match self {
-            Preferred::Play => "play",
-            Preferred::GoToDock => "go_to_dock",
-            Preferred::Tie => "tie",
-        }
-    }
 }
 
 /// The report of one training; its JSON form is `train-energy --json`.
@@ -95,33 +65,11 @@ pub struct EnergyReport {
     pub plot: Option<PathBuf>,
 }
 
-/// True for the paper's inversion: dock preferred at level 1 and play at every level 2..=6.
-pub fn paper_inversion(play: &[f64; LEVELS], dock: &[f64; LEVELS]) -> bool {
-    dock[1] > play[1] && (2..LEVELS).all(|l| play[l] > dock[l])
-}
-
-/// The zero crossing of Q(play) - Q(dock) between `level` and `level + 1`, linearly interpolated.
-pub fn crossing(play: &[f64; LEVELS], dock: &[f64; LEVELS], level: u8) -> Option<f64> {
-    let l = level as usize;
-    if l + 1 >= LEVELS {
-        return None;
-    }
-    let (a, b) = (play[l] - dock[l], play[l + 1] - dock[l + 1]);
-    if a < 0.0 && b >= 0.0 {
-        Some(l as f64 + (-a) / (b - a))
-    } else {
-        None
-    }
-}
-
 impl EnergyReport {
     pub fn new(cfg: &EnergyConfig, config: String, seed: u64, t: &Trained) -> Self {
         let (q_play, q_dock) = energy::playing_q(&t.table);
         let th = energy::threshold(&t.table, &cfg.voltage_map);
-        let mut preferred = [Preferred::Tie; LEVELS];
-        for l in 0..LEVELS {
-            preferred[l] = Preferred::of(q_play[l], q_dock[l]);
-        }
+        let preferred = Preferred::per_level(&q_play, &q_dock);
         EnergyReport {
             seed,
             config,
@@ -277,16 +225,6 @@ pub fn run(args: &TrainEnergy, io: &mut Io<'_>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn crossing_interpolates() {
-        let play = [0.0, 10.0, 30.0, 40.0, 50.0, 60.0, 70.0];
-        let dock = [0.0, 40.0, 20.0, 10.0, 0.0, 0.0, 0.0];
-        // d(1) = -30, d(2) = +10: zero at 1 + 30/40.
-        assert_eq!(crossing(&play, &dock, 1), Some(1.75));
-        assert_eq!(crossing(&play, &dock, 6), None);
-        assert!(paper_inversion(&play, &dock));
-    }
 
     #[test]
     fn default_seed_0_has_the_papers_threshold() {

@@ -7,9 +7,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use miro_rl_core::energy::{self, EnergyConfig, LEVELS};
+use rayon::prelude::*;
 use serde::Serialize;
 
-use super::energy::{load_config, paper_inversion, train};
+use super::energy::{load_config, train};
 use super::{config_source, Io, Ordered};
 use crate::args::SweepEnergy;
 use crate::error::{CliError, Result};
@@ -36,7 +37,7 @@ impl Tally {
         self.trainings += 1;
         self.threshold_counts[th.map_or(LEVELS, |t| t.level as usize)] += 1;
         self.clean += u64::from(th.is_some_and(|t| t.clean));
-        self.paper_inversion += u64::from(paper_inversion(&play, &dock));
+        self.paper_inversion += u64::from(energy::paper_inversion(&play, &dock));
         self.depletions += t.episodes.iter().filter(|e| e.depleted).count() as u64;
         self.q_updates += t.episodes.iter().map(|e| u64::from(e.steps)).sum::<u64>();
     }
@@ -53,58 +54,45 @@ impl Tally {
     }
 }
 
-/// Trains seeds `first_seed .. first_seed + seeds` on `threads` worker threads (scoped threads
-/// taking chunks of seeds from a shared counter) and tallies them. While it runs, `progress`
-/// (if any) is called about ten times a second, on the calling thread, with (done, total).
-/// Panics if `first_seed + seeds` overflows (the CLI checks it).
+/// Trains seeds `first_seed .. first_seed + seeds` on a rayon pool of `threads` workers and
+/// tallies them. While it runs, `progress` (if any) is called about ten times a second, on the
+/// calling thread, with (done, total). Panics if `first_seed + seeds` overflows (the CLI checks
+/// it) or if the pool's threads cannot be started.
 pub fn sweep(
     cfg: &EnergyConfig,
     first_seed: u64,
     seeds: u64,
     threads: NonZeroUsize,
-    mut progress: Option<&mut dyn FnMut(u64, u64)>,
+    progress: Option<&mut dyn FnMut(u64, u64)>,
 ) -> Tally {
     let threads = (threads.get() as u64).clamp(1, seeds.max(1)) as usize;
-    // Small chunks keep the threads evenly loaded; large enough that the counter is not contended.
-    let chunk = (seeds / (threads as u64 * 16)).clamp(1, 256);
-    let next = AtomicU64::new(0);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("cannot start the sweep's threads");
     let done = AtomicU64::new(0);
-    let mut total = Tally::default();
-    std::thread::scope(|s| {
-        let workers: Vec<_> = (0..threads)
-            .map(|_| {
-                s.spawn(|| {
-                    let mut tally = Tally::default();
-                    loop {
-                        let start = next.fetch_add(chunk, Ordering::Relaxed);
-                        if start >= seeds {
-                            break;
-                        }
-                        let end = (start + chunk).min(seeds);
-                        for i in start..end {
-                            tally.add_seed(cfg, first_seed + i);
-                        }
-                        done.fetch_add(end - start, Ordering::Relaxed);
-                    }
+    let work = || {
+        pool.install(|| {
+            (0..seeds)
+                .into_par_iter()
+                .fold(Tally::default, |mut tally, i| {
+                    tally.add_seed(cfg, first_seed + i);
+                    done.fetch_add(1, Ordering::Relaxed);
                     tally
                 })
-            })
-            .collect();
-        if let Some(p) = progress.as_mut() {
-            while !workers.iter().all(|w| w.is_finished()) {
-                p(done.load(Ordering::Relaxed), seeds);
-                std::thread::sleep(Duration::from_millis(100));
-            }
-            p(done.load(Ordering::Relaxed), seeds);
+                .reduce(Tally::default, |mut a, b| {
+                    a.merge(&b);
+                    a
+                })
+        })
+    };
+    let Some(report) = progress else { return work() };
+    std::thread::scope(|s| {
+        let worker = s.spawn(work);
+        while !worker.is_finished() {
+            report(done.load(Ordering::Relaxed), seeds);
+            std::thread::sleep(Duration::from_millis(100));
         }
-        for w in workers {
-            match w.join() {
-                Ok(t) => total.merge(&t),
-                Err(panic) => std::panic::resume_unwind(panic),
-            }
-        }
-    });
-    total
+        report(done.load(Ordering::Relaxed), seeds);
+        worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
 }
 
 /// The report of a sweep; its JSON form is `sweep-energy --json`.

@@ -129,7 +129,8 @@ mod tests {
 
     #[test]
     fn unknown_person_is_a_plain_string() {
-        for (u, s) in [(UnknownPerson::Guest, "guest"), (UnknownPerson::Ignore, "ignore"), (UnknownPerson::Register, "register")]
+        for (u, s) in
+            [(UnknownPerson::Guest, "guest"), (UnknownPerson::Ignore, "ignore"), (UnknownPerson::Register, "register")]
         {
             assert_eq!(serde_yaml::to_string(&u).unwrap().trim(), s);
             assert_eq!(serde_yaml::from_str::<UnknownPerson>(s).unwrap(), u);

@@ -83,12 +83,7 @@ fn body_pat_discounts_temperature_and_end_signal_ends() {
     l.handle(Input::EndSignal, 1.0, &mut rng, &mut out);
     assert_eq!(
         out,
-        vec![Event::EpisodeEnded {
-            person: "alice".into(),
-            steps: 0,
-            total_reward: 0.0,
-            reason: EndReason::EndSignal
-        }]
+        vec![Event::EpisodeEnded { person: "alice".into(), steps: 0, total_reward: 0.0, reason: EndReason::EndSignal }]
     );
     assert!(l.episode().is_none());
     assert_eq!(l.model("alice").unwrap().episodes, 1);
@@ -126,7 +121,9 @@ fn unknown_faces_never_touch_known_tables() {
 
 #[test]
 fn a_face_the_recogniser_matched_to_no_one_engages_as_the_guest() {
-    for (policy, engaged) in [(UnknownPerson::Guest, true), (UnknownPerson::Ignore, false), (UnknownPerson::Register, false)] {
+    for (policy, engaged) in
+        [(UnknownPerson::Guest, true), (UnknownPerson::Ignore, false), (UnknownPerson::Register, false)]
+    {
         let mut l = learner(policy);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(6);
         let mut out = vec![];
