@@ -13,16 +13,34 @@
   <arg name="learn_online" default="false"/>
   <arg name="save_period" default="60"/>
   <arg name="output" default="screen"/>
+  <arg name="respawn" default="true" doc="restart a node that dies, respawn_delay s later"/>
+  <arg name="respawn_delay" default="2"/>
+  <arg name="vision" default="true" doc="true: the mock shows faces and the ball on its cameras and the vision node names people; false: the old shortcut, the mock publishes person itself"/>
+  <arg name="mock_cameras_config" default="$(find miro_rl)/config/mock_cameras.yaml"/>
+  <arg name="face_dir" default="$(optenv MIRO_RL_TEST_IMAGES)" doc="folder the personas' face photos are named in"/>
+  <arg name="gallery" default="$(optenv MIRO_RL_GALLERY)" doc="the face gallery; empty: DATA_DIR/gallery.yaml"/>
 
   <group ns="$(arg robot)">
-    <include file="$(find miro_rl)/launch/suite.launch" pass_all_args="true"/>
-    <node pkg="miro_rl" type="mock_miro" name="mock_miro" output="$(arg output)">
+    <include file="$(find miro_rl)/launch/suite.launch" pass_all_args="true">
+      <arg name="run_vision" value="$(arg vision)"/>
+    </include>
+    <node pkg="miro_rl" type="mock_miro" name="mock_miro" output="$(arg output)"
+          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
       <param name="robot" value="$(arg robot)"/>
       <rosparam file="$(arg mock_config)" command="load"/>
       <rosparam file="$(arg dock_config)" command="load"/>
       <param name="battery/time_scale" value="$(arg battery_time_scale)"/>
       <param name="seed" value="$(arg seed)"/>
       <rosparam param="personas" subst_value="true">$(arg personas)</rosparam>
+      <param if="$(arg vision)" name="publish_person" value="false"/>
+      <param unless="$(arg vision)" name="publish_person" value="true"/>
+    </node>
+    <node if="$(arg vision)" pkg="miro_rl" type="mock_cameras" name="mock_cameras" output="$(arg output)"
+          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
+      <rosparam file="$(arg mock_cameras_config)" command="load"/>
+      <rosparam param="personas" subst_value="true">$(arg personas)</rosparam>
+      <param name="face_dir" value="$(arg face_dir)"/>
+      <param name="seed" value="$(arg seed)"/>
     </node>
   </group>
 </launch>

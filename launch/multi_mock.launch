@@ -3,6 +3,7 @@
        nothing crosses between the /robot1 and /robot2 namespaces. -->
   <arg name="battery_time_scale" default="1.0"/>
   <arg name="output" default="log"/>
+  <arg name="vision" default="false" doc="true: cameras, vision and face recognition for both robots (heavy)"/>
   <arg name="engagement_config" default="$(find miro_rl)/config/engagement.yaml"/>
   <arg name="persona1" default="$(find miro_rl)/config/persona_alice.yaml"/>
   <arg name="persona2" default="$(find miro_rl)/config/persona_bob.yaml"/>
@@ -14,6 +15,7 @@
     <arg name="battery_time_scale" value="$(arg battery_time_scale)"/>
     <arg name="data_dir" value="$(eval data_root + '/robot1' if data_root else '')"/>
     <arg name="output" value="$(arg output)"/>
+    <arg name="vision" value="$(arg vision)"/>
   </include>
   <include file="$(find miro_rl)/launch/mock.launch">
     <arg name="robot" value="robot2"/>
@@ -23,5 +25,6 @@
     <arg name="data_dir" value="$(eval data_root + '/robot2' if data_root else '')"/>
     <arg name="seed" value="1"/>
     <arg name="output" value="$(arg output)"/>
+    <arg name="vision" value="$(arg vision)"/>
   </include>
 </launch>

@@ -14,6 +14,8 @@
   <arg name="run_learners" default="true"/>
   <arg name="run_bridge" default="true"/>
   <arg name="output" default="screen"/>
+  <arg name="respawn" default="true" doc="restart a node that dies, respawn_delay s later"/>
+  <arg name="respawn_delay" default="2"/>
   <group ns="$(arg robot)">
     <include file="$(find miro_rl)/launch/suite.launch" pass_all_args="true"/>
   </group>

@@ -1,0 +1,183 @@
+//! mock_cameras: the mock robot's two eyes. Renders JPEG frames on MiRo-E's camera topics from the
+//! mock's world: the person in front of the robot (whoever `mock/present` names) as one of that
+//! persona's real face photos, at a size and place that follow their distance and the robot's head
+//! pose, and a blue ball on the floor, visible when it is in a camera's field of view. The geometry
+//! is `miro_e::view`, the projection `miro_vision::camera::CameraModel` (the one the vision node
+//! measures with) and the pixels `miro_vision::synth`. A separate process from mock_miro, so that
+//! rendering and JPEG encoding never delay its 50 Hz sensor loop.
+//!
+//! Subscribes `sensors/odom` and `sensors/kinematic_joints` (from mock_miro: where the body is and
+//! where the head points) and `mock/present` (std_msgs/String: the persona in view, empty for
+//! none). Publishes `sensors/caml/compressed` and `sensors/camr/compressed`
+//! (sensor_msgs/CompressedImage, format `jpeg`, stamped, frame ids `head_cam{l,r}_optical`).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use image::RgbImage;
+use miro_e::behaviour::Pose;
+use miro_e::limits::JOINT_DEFAULT;
+use miro_e::view::{Camera, CameraPose, PersonView};
+use miro_rl_core::persona::Persona;
+use miro_rl_nodes::common::{self, param, NodeError, Shared, StartError, Topic};
+use miro_rl_nodes::msgs::{nav_msgs, sensor_msgs, std_msgs};
+use miro_rl_store::load_config;
+use miro_rl_store::photo::load_photo;
+use miro_vision::camera::{CameraModel, BALL_DIAMETER_M};
+use miro_vision::frame::encode_jpeg;
+use miro_vision::stage::{stage, BallAt, PhotoAt};
+use miro_vision::synth::{render, Background, BallPlacement};
+use rosrust::ros_info;
+use serde::Deserialize;
+
+/// `~ball`: where the ball lies on the floor (odometry frame), or `present: false` for no ball.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct BallPlace {
+    present: bool,
+    x: f64,
+    y: f64,
+    diameter: f64,
+}
+
+impl Default for BallPlace {
+    fn default() -> Self {
+        BallPlace { present: true, x: 0.9, y: 0.3, diameter: BALL_DIAMETER_M }
+    }
+}
+
+#[derive(Default)]
+struct Seen {
+    pose: Pose,
+    joints: Option<[f64; 4]>,
+    present: String,
+}
+
+fn photos_of(personas: &[String], face_dir: &Path) -> Result<BTreeMap<String, Vec<RgbImage>>, StartError> {
+    let mut out = BTreeMap::new();
+    for file in personas {
+        let persona: Persona = load_config(Path::new(file))?;
+        let mut photos = Vec::new();
+        for name in &persona.faces {
+            let path = if Path::new(name).is_absolute() { PathBuf::from(name) } else { face_dir.join(name) };
+            photos.push(load_photo(&path)?);
+        }
+        ros_info!("mock_cameras: {} shows {} photo(s)", persona.name, photos.len());
+        out.insert(persona.name.clone(), photos);
+    }
+    Ok(out)
+}
+
+fn positive(name: &str, v: f64) -> Result<f64, NodeError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(NodeError::BadParam { name: common::resolved(name), problem: format!("{v} must be positive") })
+    }
+}
+
+fn main() {
+    common::run("mock_cameras", || {
+        let width: u32 = param("~width", 640)?;
+        let height: u32 = param("~height", 360)?;
+        if !(16..=1920).contains(&width) || !(16..=1080).contains(&height) {
+            return Err(NodeError::BadParam {
+                name: common::resolved("~width"),
+                problem: format!("{width}x{height} is outside 16x16 .. 1920x1080"),
+            }
+            .into());
+        }
+        let rate = positive("~rate", param("~rate", 15.0)?)?;
+        let quality: u8 = param("~jpeg_quality", 80)?;
+        let view: PersonView = param("~person_view", PersonView::default())?;
+        view.validate().map_err(|problem| NodeError::BadParam { name: common::resolved("~person_view"), problem })?;
+        let ball: BallPlace = param("~ball", BallPlace::default())?;
+        positive("~ball/diameter", ball.diameter)?;
+        let seed: u64 = common::seed()?;
+        let personas: Vec<String> = param("~personas", Vec::new())?;
+        let face_dir: String = param("~face_dir", std::env::var("MIRO_RL_TEST_IMAGES").unwrap_or_default())?;
+        let photos = photos_of(&personas, Path::new(&face_dir))?;
+
+        let seen = Shared::new(Seen::default());
+        let s = seen.clone();
+        let _odom = rosrust::subscribe("sensors/odom", 2, move |m: nav_msgs::Odometry| {
+            let q = m.pose.pose.orientation;
+            let theta = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+            s.lock().pose = Pose { x: m.pose.pose.position.x, y: m.pose.pose.position.y, theta };
+        })?;
+        let s = seen.clone();
+        let _joints = rosrust::subscribe("sensors/kinematic_joints", 2, move |m: sensor_msgs::JointState| {
+            if let [tilt, lift, yaw, pitch] = m.position[..] {
+                s.lock().joints = Some([tilt, lift, yaw, pitch]);
+            }
+        })?;
+        let s = seen.clone();
+        let _present = rosrust::subscribe("mock/present", 2, move |m: std_msgs::String| s.lock().present = m.data)?;
+        let cams = [
+            (
+                Camera::Left,
+                Topic::<sensor_msgs::CompressedImage>::new("sensors/caml/compressed", 2)?,
+                "head_caml_optical",
+            ),
+            (
+                Camera::Right,
+                Topic::<sensor_msgs::CompressedImage>::new("sensors/camr/compressed", 2)?,
+                "head_camr_optical",
+            ),
+        ];
+        let model = CameraModel::miro_e(width, height);
+        let background = Background { seed, ..Background::default() };
+        ros_info!(
+            "mock_cameras: {width}x{height} at {rate} Hz, ball {}",
+            if ball.present { "on the floor" } else { "none" }
+        );
+        let clock = common::Clock::start();
+        let period = Duration::from_secs_f64(1.0 / rate);
+        let mut next = std::time::Instant::now();
+        while rosrust::is_ok() {
+            let t = clock.now();
+            let (pose, joints, present) = {
+                let s = seen.lock();
+                (s.pose, s.joints.unwrap_or(JOINT_DEFAULT), s.present.clone())
+            };
+            let stamp = rosrust::now();
+            let shown = photos.get(&present).filter(|p| !p.is_empty());
+            for (camera, topic, frame_id) in &cams {
+                let cam = CameraPose::of(*camera, &pose, &joints);
+                let faces: Vec<PhotoAt> = shown
+                    .map(|p| PhotoAt {
+                        photo: &p[view.photo_index(t, p.len())],
+                        at: cam.to_camera(view.face_position(&pose, t)),
+                        height_m: view.photo_height,
+                    })
+                    .into_iter()
+                    .collect();
+                let balls: Vec<BallAt> = ball
+                    .present
+                    .then(|| BallAt {
+                        at: cam.to_camera([ball.x, ball.y, ball.diameter / 2.0]),
+                        diameter_m: ball.diameter,
+                        colour: BallPlacement::BLUE,
+                    })
+                    .into_iter()
+                    .collect();
+                let frame = render(&stage(&model, background, &faces, &balls));
+                let data = encode_jpeg(&frame, quality)?;
+                topic.send(sensor_msgs::CompressedImage {
+                    header: std_msgs::Header { seq: 0, stamp, frame_id: frame_id.to_string() },
+                    format: "jpeg".into(),
+                    data,
+                });
+            }
+            next += period;
+            let now = std::time::Instant::now();
+            if next > now {
+                std::thread::sleep(next - now);
+            } else {
+                next = now; // behind: drop the missed frames rather than burst
+            }
+        }
+        Ok(())
+    });
+}
