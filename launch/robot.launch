@@ -13,6 +13,12 @@
   <arg name="save_period" default="60"/>
   <arg name="run_learners" default="true"/>
   <arg name="run_bridge" default="true"/>
+  <arg name="run_vision" default="true" doc="false: no vision node here (run it on a laptop pointed at the robot's master)"/>
+  <arg name="vision_config" default="$(find miro_rl)/config/vision.yaml"/>
+  <arg name="gallery" default="" doc="the face gallery file; empty: DATA_DIR/gallery.yaml"/>
+  <arg name="models" default="" doc="folder of dlib's face models; empty: MIRO_RL_MODELS, the install prefix, the cache"/>
+  <arg name="run_hearing" default="true"/>
+  <arg name="hearing_config" default="$(find miro_rl)/config/hearing.yaml"/>
   <arg name="output" default="screen"/>
   <arg name="respawn" default="true" doc="restart a node that dies, respawn_delay s later"/>
   <arg name="respawn_delay" default="2"/>
