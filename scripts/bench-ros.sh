@@ -2,7 +2,9 @@
 # Figures for the miro_rl nodes on this machine, on a roscore of its own (a spare loopback port):
 #  1. memory (VmRSS, VmHWM from /proc/<pid>/status) and CPU (% of one core, utime+stime from
 #     /proc/<pid>/stat over a BENCH_WINDOW-second window) of battery_learner, engagement_learner,
-#     miro_bridge and mock_miro, idle and under the mock robot's full 50 Hz sensor load;
+#     miro_bridge, hearing and mock_miro (and vision and mock_cameras when they are built), idle
+#     and under the mock robot's full load: 50 Hz sensors (cliff and sonar included), mics at 40
+#     blocks/s through the hearing node, camera frames when mock_cameras runs;
 #  2. head-pat-to-action latency over BENCH_PATS pats (crates/miro_rl_nodes/examples/bench_ros.rs
 #     says exactly what is timed).
 # Uses the release binaries in target/ros (runs scripts/build.sh when they are missing) and builds
@@ -112,7 +114,14 @@ measure() { # $1 phase label, then name=pid pairs: one result line per node
   done
 }
 
-NODES=(battery_learner engagement_learner miro_bridge mock_miro)
+NODES=(battery_learner engagement_learner miro_bridge hearing mock_miro)
+LOAD_NODES=("${NODES[@]}")
+VISION=false
+if [ -x "$LIB/vision" ] && [ -x "$LIB/mock_cameras" ]; then
+  VISION=true
+  NODES+=(vision)
+  LOAD_NODES+=(vision mock_cameras)
+fi
 LOAD0="$(cut -d' ' -f1-3 /proc/loadavg)" # other work on the machine skews the figures: say so
 
 # Phase 1, idle: the suite for robot `miro` with no mock (no sensor input, no persons), and a
@@ -122,6 +131,7 @@ cat > "$WORK/idle.launch" <<EOF
   <group ns="miro">
     <include file="\$(find miro_rl)/launch/suite.launch">
       <arg name="robot" value="miro"/>
+      <arg name="run_vision" value="$VISION"/>
       <arg name="data_dir" value="$WORK/data_idle"/>
     </include>
   </group>
@@ -132,11 +142,12 @@ cat > "$WORK/idle.launch" <<EOF
 EOF
 # measure_phase NAME ROSLAUNCH-ARGS...: launch, wait for the nodes, warm up, measure, stop.
 measure_phase() {
-  local name="$1" pairs
+  local name="$1" pairs nodes
   shift
+  if [ "$name" = load ]; then nodes=("${LOAD_NODES[@]}"); else nodes=("${NODES[@]}"); fi
   roslaunch "$@" > "$WORK/${name}_launch.log" 2>&1 &
   PIDS+=($!)
-  pairs="$(wait_children "${PIDS[0]}" "${NODES[@]}")"
+  pairs="$(wait_children "${PIDS[0]}" "${nodes[@]}")"
   sleep "$WARMUP"
   # shellcheck disable=SC2086
   measure "$name" $pairs
@@ -148,7 +159,7 @@ measure_phase idle "$WORK/idle.launch"
 # Phase 2, load: roslaunch miro_rl mock.launch (mock with its scripted users alice and bob,
 # 50 Hz sensors; both learners; bridge at 50 Hz control).
 echo "bench: load phase (mock.launch, full 50 Hz sensor load)..." >&2
-measure_phase load miro_rl mock.launch robot:=miro data_dir:="$WORK/data_load"
+measure_phase load miro_rl mock.launch robot:=miro vision:="$VISION" data_dir:="$WORK/data_load"
 
 # Phase 3, latency: bridge + engagement_learner (config/bridge.yaml and config/engagement.yaml,
 # with ~touch/debounce lowered so that pats can come every HOLD+GAP ms), no mock; the bench client
@@ -174,6 +185,8 @@ echo
 echo "miro_rl ROS bench: $(nproc) cores, loopback, release binaries ($LIB), $(date -u +%Y-%m-%dT%H:%MZ)"
 echo "CPU: utime+stime over ${WINDOW} s after ${WARMUP} s warm-up; MB = 10^6 bytes; load average at the start: $LOAD0"
 echo "idle: suite with no input, mock_miro alone (no users, no subscribers); load: roslaunch miro_rl mock.launch"
+echo "load: mock sensors at 50 Hz (incl. cliff, sonar), mics 40 blocks/s into hearing, camera frames: $VISION"
+echo "      (miro_bridge before the closed-loop controller: 3.45 % of one core under the 50 Hz load, no mics)"
 printf '%-19s %-5s %9s %9s %8s\n' node phase "RSS MB" "HWM MB" "CPU %"
 sort -s -k1,1 "$WORK/results"
 echo
