@@ -4,9 +4,9 @@ height: 360
 rate: 15.0                # Hz per camera
 jpeg_quality: 80
 person_view:              # the person stands in front of the robot's body
-  distance: 0.45          # m from the cameras to the face
+  distance: 0.4           # m from the cameras to the face
   face_height: 0.42       # m above the floor (kneeling or sitting by the robot)
-  photo_height: 0.42      # m that a whole face photo spans
+  photo_height: 0.55      # m that a whole face photo spans (the face is about a third of it)
   sway: 0.05              # m sideways, slowly
   sway_period: 9.0
   photo_period: 6.0       # s each of the persona's photos is shown

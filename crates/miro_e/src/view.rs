@@ -86,9 +86,9 @@ pub struct PersonView {
 impl Default for PersonView {
     fn default() -> Self {
         PersonView {
-            distance: 0.45,
+            distance: 0.4,
             face_height: 0.42,
-            photo_height: 0.42,
+            photo_height: 0.55,
             sway: 0.05,
             sway_period: 9.0,
             photo_period: 6.0,
