@@ -72,7 +72,8 @@ mod tests {
 
     #[test]
     fn store_errors_pick_the_exit_code_by_kind_and_keep_their_cause() {
-        let io = |op| StoreError::Io { path: PathBuf::from("t.yaml"), op, source: std::io::Error::other("disk on fire") };
+        let io =
+            |op| StoreError::Io { path: PathBuf::from("t.yaml"), op, source: std::io::Error::other("disk on fire") };
         let read = CliError::from(io(Op::Read));
         assert_eq!((read.kind, read.message.as_str()), (ErrorKind::Usage, "cannot read t.yaml: disk on fire"));
         let save = CliError::from(io(Op::Save));
