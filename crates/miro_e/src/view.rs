@@ -74,7 +74,9 @@ pub struct PersonView {
     pub distance: f64,
     /// Height of the face centre above the floor, m (someone kneeling or sitting by the robot).
     pub face_height: f64,
-    /// Height in the world that a whole face photo spans, m (head and some surroundings).
+    /// Height of a face (chin to crown) in the world, m: photos are sized so that their face spans it.
+    pub face_size: f64,
+    /// Height in the world that a whole photo spans when no single face is found in it, m.
     pub photo_height: f64,
     /// Amplitude (m) and period (s) of the sideways sway.
     pub sway: f64,
@@ -88,6 +90,7 @@ impl Default for PersonView {
         PersonView {
             distance: 0.4,
             face_height: 0.42,
+            face_size: 0.2,
             photo_height: 0.55,
             sway: 0.05,
             sway_period: 9.0,
@@ -107,6 +110,7 @@ impl PersonView {
         };
         positive("distance", self.distance)?;
         positive("face_height", self.face_height)?;
+        positive("face_size", self.face_size)?;
         positive("photo_height", self.photo_height)?;
         positive("sway_period", self.sway_period)?;
         positive("photo_period", self.photo_period)?;

@@ -83,6 +83,9 @@ pub struct Body {
     /// Battery seconds spent flat.
     pub flat_time: f64,
     pub lowest_charge: f64,
+    /// The robot asks for a charge (its behaviour is `docked`): only then does standing at the dock
+    /// charge it. A robot that plays, or looks for a ball, standing on the dock does not charge.
+    pub plugged: bool,
 }
 
 /// A velocity command holds this long (seconds) and then the robot stops.
@@ -102,6 +105,7 @@ impl Body {
             battery_time: 0.0,
             flat_time: 0.0,
             lowest_charge: charge,
+            plugged: false,
         }
     }
 
@@ -133,7 +137,7 @@ impl Body {
         let bdt = dt * b.time_scale;
         self.battery_time += bdt;
         let moving = self.linear.abs() > 1e-3 || self.angular.abs() > 1e-3;
-        if self.at_dock() && !moving {
+        if self.at_dock() && !moving && self.plugged {
             self.charge = (self.charge + bdt / b.charge_time).min(1.0);
         } else {
             let effort = 0.7 * self.linear.abs() / MAX_LINEAR + 0.3 * self.angular.abs() / MAX_ANGULAR;
@@ -342,6 +346,12 @@ mod tests {
         assert!((body.charge - 0.91).abs() < 0.02, "{}", body.charge);
         body.pose = Pose::default();
         body.command(0.0, 0.0, t);
+        // Standing on the dock without asking for a charge drains, as anywhere else.
+        let before = body.charge;
+        body.step(t, 0.02);
+        t += 0.02;
+        assert!(body.charge < before);
+        body.plugged = true;
         for _ in 0..500 {
             body.step(t, 0.02);
             t += 0.02;

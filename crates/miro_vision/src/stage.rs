@@ -6,7 +6,38 @@
 use image::RgbImage;
 
 use crate::camera::CameraModel;
-use crate::synth::{Background, BallPlacement, FacePlacement, Scene};
+use crate::face::FaceDetector;
+use crate::synth::{prepare_photo, Background, BallPlacement, FacePlacement, Scene};
+
+/// A face photo ready to be placed in 3-D: cropped around its face (when the detector finds exactly
+/// one) and sized so that the face spans `face_m` in the world, whatever the photo's framing (a
+/// portrait, a half-length shot). The crop is centred on the face, `CROP` face heights tall.
+#[derive(Debug, Clone)]
+pub struct Portrait {
+    pub photo: RgbImage,
+    /// The height in the world the whole (cropped) photo spans, m.
+    pub height_m: f64,
+}
+
+const CROP: f32 = 2.6;
+
+impl Portrait {
+    /// `fallback_m`: the height the whole photo spans when no single face is found in it.
+    pub fn new(photo: &RgbImage, detector: &mut FaceDetector, face_m: f64, fallback_m: f64) -> Self {
+        let faces = detector.detect_photo(photo);
+        let (w, h) = photo.dimensions();
+        let Some(face) = (faces.len() == 1).then(|| faces[0].bbox) else {
+            return Portrait { photo: prepare_photo(photo, 400), height_m: fallback_m };
+        };
+        let side = (face.h * CROP).min(w as f32).min(h as f32);
+        let (cx, cy) = face.centre();
+        let x0 = (cx - side / 2.0).clamp(0.0, w as f32 - side) as u32;
+        let y0 = (cy - side / 2.0).clamp(0.0, h as f32 - side) as u32;
+        let crop = image::imageops::crop_imm(photo, x0, y0, side as u32, side as u32).to_image();
+        let height_m = face_m * side as f64 / face.h as f64;
+        Portrait { photo: prepare_photo(&crop, 400), height_m }
+    }
+}
 
 /// A photo whose centre is at `at` (camera frame, `[forward, left, up]`, m) spanning `height_m`.
 #[derive(Debug, Clone, Copy)]

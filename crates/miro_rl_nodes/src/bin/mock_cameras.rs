@@ -15,7 +15,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use image::RgbImage;
 use miro_e::behaviour::Pose;
 use miro_e::limits::JOINT_DEFAULT;
 use miro_e::view::{Camera, CameraPose, PersonView};
@@ -25,8 +24,9 @@ use miro_rl_nodes::msgs::{nav_msgs, sensor_msgs, std_msgs};
 use miro_rl_store::load_config;
 use miro_rl_store::photo::load_photo;
 use miro_vision::camera::{CameraModel, BALL_DIAMETER_M};
+use miro_vision::face::{DetectorConfig, FaceDetector};
 use miro_vision::frame::encode_jpeg;
-use miro_vision::stage::{stage, BallAt, PhotoAt};
+use miro_vision::stage::{stage, BallAt, PhotoAt, Portrait};
 use miro_vision::synth::{render, Background, BallPlacement};
 use rosrust::ros_info;
 use serde::Deserialize;
@@ -54,14 +54,19 @@ struct Seen {
     present: String,
 }
 
-fn photos_of(personas: &[String], face_dir: &Path) -> Result<BTreeMap<String, Vec<RgbImage>>, StartError> {
+fn photos_of(
+    personas: &[String],
+    face_dir: &Path,
+    view: &PersonView,
+) -> Result<BTreeMap<String, Vec<Portrait>>, StartError> {
     let mut out = BTreeMap::new();
+    let mut detector = FaceDetector::new(DetectorConfig::default());
     for file in personas {
         let persona: Persona = load_config(Path::new(file))?;
         let mut photos = Vec::new();
         for name in &persona.faces {
             let path = if Path::new(name).is_absolute() { PathBuf::from(name) } else { face_dir.join(name) };
-            photos.push(load_photo(&path)?);
+            photos.push(Portrait::new(&load_photo(&path)?, &mut detector, view.face_size, view.photo_height));
         }
         ros_info!("mock_cameras: {} shows {} photo(s)", persona.name, photos.len());
         out.insert(persona.name.clone(), photos);
@@ -97,7 +102,7 @@ fn main() {
         let seed: u64 = common::seed()?;
         let personas: Vec<String> = param("~personas", Vec::new())?;
         let face_dir: String = param("~face_dir", std::env::var("MIRO_RL_TEST_IMAGES").unwrap_or_default())?;
-        let photos = photos_of(&personas, Path::new(&face_dir))?;
+        let photos = photos_of(&personas, Path::new(&face_dir), &view)?;
 
         let seen = Shared::new(Seen::default());
         let s = seen.clone();
@@ -146,10 +151,13 @@ fn main() {
             for (camera, topic, frame_id) in &cams {
                 let cam = CameraPose::of(*camera, &pose, &joints);
                 let faces: Vec<PhotoAt> = shown
-                    .map(|p| PhotoAt {
-                        photo: &p[view.photo_index(t, p.len())],
-                        at: cam.to_camera(view.face_position(&pose, t)),
-                        height_m: view.photo_height,
+                    .map(|p| {
+                        let portrait = &p[view.photo_index(t, p.len())];
+                        PhotoAt {
+                            photo: &portrait.photo,
+                            at: cam.to_camera(view.face_position(&pose, t)),
+                            height_m: portrait.height_m,
+                        }
                     })
                     .into_iter()
                     .collect();

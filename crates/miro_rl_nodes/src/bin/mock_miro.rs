@@ -310,6 +310,7 @@ fn start() -> Result<(), StartError> {
     let _motion = rosrust::subscribe("motion_state", 10, move |s: miro_rl_msgs::MotionState| {
         if let Some(b) = Behaviour::from_label(&s.behaviour) {
             let mut m = m.lock();
+            m.body.plugged = b == Behaviour::Docked;
             let now = m.clock.now();
             let Mock { users, rng, .. } = &mut *m;
             users.observe(s.action_seq, b, now, rng);
@@ -356,7 +357,7 @@ fn start() -> Result<(), StartError> {
         let Mock { users, rng, body, .. } = &mut *m;
         let touches: Touches = users.tick(now, rng);
         let voltage = body.voltage(rng);
-        let charging = body.at_dock() && body.linear == 0.0 && body.angular == 0.0 && body.charge < 1.0;
+        let charging = body.at_dock() && body.plugged && body.linear == 0.0 && body.angular == 0.0 && body.charge < 1.0;
         let battery = miro2_msg::BatteryState {
             voltage: voltage as f32,
             percentage: body.charge as f32,
