@@ -190,3 +190,20 @@ fn the_pipeline_enrolls_from_frames_and_names_people_in_camera_frames() {
         }
     }
 }
+
+/// The mock's portraits: each photo cropped round its one face, sized so the face spans 0.2 m, and
+/// the face still found (and the same size) in the crop, whatever the photo's framing.
+#[test]
+fn portraits_are_cropped_round_the_face_and_sized_by_it() {
+    let (images, _) = dirs();
+    let mut det = FaceDetector::new(DetectorConfig::default());
+    for (file, _) in PHOTOS {
+        let img = load(&images, file);
+        let p = miro_vision::stage::Portrait::new(&img, &mut det, 0.2, 0.55);
+        let faces = det.detect_photo(&p.photo);
+        assert_eq!(faces.len(), 1, "{file}: the crop lost its face");
+        let face_m = p.height_m * faces[0].bbox.h as f64 / p.photo.height() as f64;
+        println!("{file}: portrait {:?} spans {:.2} m, its face {face_m:.3} m", p.photo.dimensions(), p.height_m);
+        assert!((face_m - 0.2).abs() < 0.04, "{file}: the face spans {face_m:.3} m, not 0.2");
+    }
+}

@@ -127,6 +127,15 @@ mod tests {
     }
 
     #[test]
+    fn a_photo_without_a_face_spans_the_fallback_height() {
+        let photo = RgbImage::from_pixel(300, 200, image::Rgb([120, 110, 100]));
+        let mut detector = FaceDetector::new(crate::face::DetectorConfig::default());
+        let p = Portrait::new(&photo, &mut detector, 0.2, 0.55);
+        assert_eq!(p.height_m, 0.55);
+        assert_eq!(p.photo.dimensions(), (300, 200));
+    }
+
+    #[test]
     fn things_behind_or_outside_are_not_drawn() {
         let cam = CameraModel::miro_e(320, 176);
         let photo = RgbImage::new(10, 10);
