@@ -7,6 +7,8 @@
 //! - [`engagement`]: the engagement level: per-person softmax Q-learning driven by touch events.
 //! - [`persona`]: synthetic users for the engagement level, and its simulation.
 //! - [`table_file`]: the YAML form of a learned table.
+//! - [`vocab`]: the learners' words that cross topics, with one parse and one format each.
+//! - [`freshness`]: the age of every input a node depends on; stale, recovered.
 //! - [`config`]: config errors that name their key.
 //! - [`error`]: how an error is printed with its causes.
 
@@ -14,10 +16,12 @@ pub mod config;
 pub mod energy;
 pub mod engagement;
 pub mod error;
+pub mod freshness;
 pub mod persona;
 pub mod policy;
 pub mod qtable;
 pub mod table_file;
+pub mod vocab;
 
 pub use config::{ConfigError, Validate};
 pub use qtable::QTable;

@@ -11,15 +11,16 @@ pub mod analysis;
 pub mod config;
 pub mod env;
 pub mod online;
+#[cfg(test)]
+mod stale_tests;
 pub mod tracker;
 pub mod train;
-
-use serde::{Deserialize, Serialize};
-use strum::{Display, EnumString, IntoStaticStr};
 
 use crate::qtable::QTable;
 use crate::table_file::{TableFile, TableKind};
 
+/// The energy level's words (defined in [`crate::vocab`]).
+pub use crate::vocab::{EnergyAction, Mode};
 pub use analysis::{crossing, paper_inversion, playing_q, threshold, threshold_level, Preferred, Threshold};
 pub use config::{EnergyConfig, EnergyFile, EnvironmentParams, LearningParams, VoltageMap};
 pub use env::{EnergyEnv, Transition};
@@ -30,43 +31,6 @@ pub use train::{train, train_into, EpisodeStats, Trained};
 /// Battery levels 0 (nearly empty) ..= 6 (full).
 pub const LEVELS: usize = 7;
 pub const MAX_LEVEL: u8 = 6;
-
-/// Playing or at the dock. Its snake_case label is the wire and file form.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, EnumString, IntoStaticStr, Display)]
-#[serde(rename_all = "snake_case")]
-#[strum(serialize_all = "snake_case")]
-pub enum Mode {
-    Playing = 0,
-    Charging = 1,
-}
-
-impl Mode {
-    pub const ALL: [Mode; 2] = [Mode::Playing, Mode::Charging];
-
-    pub fn label(self) -> &'static str {
-        self.into()
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, EnumString, IntoStaticStr, Display)]
-#[serde(rename_all = "snake_case")]
-#[strum(serialize_all = "snake_case")]
-pub enum EnergyAction {
-    Play = 0,
-    GoToDock = 1,
-}
-
-impl EnergyAction {
-    pub const ALL: [EnergyAction; 2] = [EnergyAction::Play, EnergyAction::GoToDock];
-
-    pub fn from_index(i: usize) -> Self {
-        Self::ALL[i]
-    }
-
-    pub fn label(self) -> &'static str {
-        self.into()
-    }
-}
 
 /// The state index of (mode, level) in the energy table.
 pub fn state_index(mode: Mode, level: u8) -> usize {

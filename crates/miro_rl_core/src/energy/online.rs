@@ -115,6 +115,8 @@ pub struct OnlineEnergy {
     /// The step under way: the state it was taken from and the action.
     last: Option<(usize, EnergyAction)>,
     steps_since_dock: u32,
+    /// The battery data is stale: the mode when it went so ([`OnlineEnergy::set_stale`]).
+    stale_since_mode: Option<Mode>,
 }
 
 impl OnlineEnergy {
@@ -133,6 +135,7 @@ impl OnlineEnergy {
             episodes,
             last: None,
             steps_since_dock: 0,
+            stale_since_mode: None,
         }
     }
 
@@ -181,14 +184,41 @@ impl OnlineEnergy {
         changed.then(|| self.step(level, rng))
     }
 
-    /// The robot's motion state. A step when the mode changed and a level is known.
+    /// The robot's motion state. A step when the mode changed and a level is known (and the
+    /// battery data is not stale: then the mode is only recorded).
     pub fn set_mode<R: Rng + ?Sized>(&mut self, mode: Mode, rng: &mut R) -> Option<Step> {
         if mode == self.mode {
             return None;
         }
         self.mode = mode;
+        if self.is_stale() {
+            return None;
+        }
         let level = self.tracker.level()?;
         Some(self.step(level, rng))
+    }
+
+    /// The battery data went stale (`true`: no valid reading for the node's threshold) or came
+    /// back (`false`, before the first fresh reading is handed over). While stale nothing is
+    /// decided or learned: the decision in force stays, the step under way is forgotten (no
+    /// Q-update spans the gap) and a mode change is only recorded. Coming back re-decides when
+    /// the mode changed meanwhile (learning nothing from the gap); else the next reading decides.
+    pub fn set_stale<R: Rng + ?Sized>(&mut self, stale: bool, rng: &mut R) -> Option<Step> {
+        if stale == self.is_stale() {
+            return None;
+        }
+        self.last = None;
+        if stale {
+            self.stale_since_mode = Some(self.mode);
+            return None;
+        }
+        let before = self.stale_since_mode.take();
+        let level = self.tracker.level()?;
+        (before != Some(self.mode)).then(|| self.step(level, rng))
+    }
+
+    pub fn is_stale(&self) -> bool {
+        self.stale_since_mode.is_some()
     }
 
     /// Frozen: exploit only, learn nothing. The step under way is forgotten either way.

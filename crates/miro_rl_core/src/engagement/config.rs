@@ -27,7 +27,7 @@ impl TryFrom<String> for UnknownPerson {
 }
 
 /// The id of the shared table used for unregistered people under [`UnknownPerson::Guest`].
-pub const GUEST: &str = "_guest";
+pub use crate::vocab::GUEST;
 
 /// `config/engagement.yaml`. Defaults are the paper's where it gives them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -16,68 +16,20 @@ pub mod person;
 #[cfg(test)]
 mod tests;
 
-use serde::{Deserialize, Serialize};
-use strum::{Display, EnumString, IntoStaticStr};
-
+/// The engagement level's words (defined in [`crate::vocab`]).
+pub use crate::vocab::{EngageAction, MotionState};
 pub use config::{EngagementConfig, EngagementFile, UnknownPerson, GUEST};
 pub use learner::{EndReason, EngagementLearner, Episode, Event, Input};
 pub use person::{validate_person_id, PersonIdError, PersonModel};
 
-/// What the robot is doing, as the engagement level sees it: the state of its Q-table.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, EnumString, IntoStaticStr, Display,
-)]
-#[serde(rename_all = "snake_case")]
-#[strum(serialize_all = "snake_case")]
-pub enum MotionState {
-    Inactive = 0,
-    TrackingBall = 1,
-    RespondingToSound = 2,
-    DetectingFace = 3,
-}
-
-impl MotionState {
-    pub const ALL: [MotionState; 4] =
-        [MotionState::Inactive, MotionState::TrackingBall, MotionState::RespondingToSound, MotionState::DetectingFace];
-
-    pub fn from_index(i: usize) -> Option<Self> {
-        Self::ALL.get(i).copied()
-    }
-
-    pub fn label(self) -> &'static str {
-        self.into()
-    }
-}
-
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, EnumString, IntoStaticStr, Display,
-)]
-#[serde(rename_all = "snake_case")]
-#[strum(serialize_all = "snake_case")]
-pub enum EngageAction {
-    TrackBall = 0,
-    RespondToSound = 1,
-    DetectFace = 2,
-}
-
-impl EngageAction {
-    pub const ALL: [EngageAction; 3] =
-        [EngageAction::TrackBall, EngageAction::RespondToSound, EngageAction::DetectFace];
-
-    pub fn from_index(i: usize) -> Option<Self> {
-        Self::ALL.get(i).copied()
-    }
-
-    pub fn label(self) -> &'static str {
-        self.into()
-    }
-
-    /// The motion state the robot is in while (and after) carrying out this action.
-    pub fn motion(self) -> MotionState {
-        match self {
-            EngageAction::TrackBall => MotionState::TrackingBall,
-            EngageAction::RespondToSound => MotionState::RespondingToSound,
-            EngageAction::DetectFace => MotionState::DetectingFace,
+/// What an energy decision tells the engagement level: go to dock pauses it, play resumes it.
+/// A decision whose action is not an [`crate::vocab::EnergyAction`] is refused by its parse
+/// ([`crate::vocab::Vocab::parse_text`]) and never reaches the learner.
+impl From<crate::vocab::EnergyAction> for Input {
+    fn from(a: crate::vocab::EnergyAction) -> Input {
+        match a {
+            crate::vocab::EnergyAction::Play => Input::Resume,
+            crate::vocab::EnergyAction::GoToDock => Input::Pause,
         }
     }
 }

@@ -238,3 +238,29 @@ fn labels_are_the_serde_forms() {
     assert_eq!(action_labels(), ["track_ball", "respond_to_sound", "detect_face"]);
     assert!("TrackBall".parse::<EngageAction>().is_err());
 }
+
+/// The node's path from an energy decision to the learner: the parse, then `Input::from`.
+fn energy_input(action: &str) -> Result<Input, crate::vocab::UnknownWord> {
+    use crate::vocab::Vocab;
+    crate::vocab::EnergyAction::parse_text(action).map(Input::from)
+}
+
+#[test]
+fn a_garbage_energy_decision_neither_pauses_nor_resumes() {
+    assert_eq!(energy_input("play"), Ok(Input::Resume));
+    assert_eq!(energy_input("go_to_dock"), Ok(Input::Pause));
+    let mut l = learner(UnknownPerson::Guest);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let mut out = vec![];
+    l.handle(energy_input("go_to_dock").unwrap(), 0.0, &mut rng, &mut out);
+    assert!(l.is_paused());
+    for garbage in ["", "resume", "PLAY", "Play", "play ", " go_to_dock", "play\0", "sleep", "playing", "_guest"] {
+        let e = energy_input(garbage).unwrap_err();
+        assert!(e.to_string().contains("expected one of play, go_to_dock"), "{e}");
+    }
+    // Nothing reached the learner: still paused, a person seen is not engaged.
+    l.handle(Input::PersonSeen("alice".into()), 1.0, &mut rng, &mut out);
+    assert!(l.is_paused() && chosen(&out).is_none(), "{out:?}");
+    l.handle(energy_input("play").unwrap(), 2.0, &mut rng, &mut out);
+    assert!(!l.is_paused());
+}
