@@ -5,13 +5,14 @@
 set -euo pipefail
 
 ROS_DEBS=(ros-core python3-rostest python3-rospy ros-std-msgs ros-sensor-msgs ros-geometry-msgs ros-nav-msgs
-  ros-std-srvs python3-std-msgs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-srvs)
+  ros-std-srvs python3-std-msgs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-srvs
+  python3-rosbag)
 EXTRA_DEBS=(fonts-dejavu-core libdlib-dev libopenblas-dev liblapack-dev)
 
 have_ros() {
   if compgen -G "/opt/ros/*/setup.bash" >/dev/null; then return 0; fi
   command -v roscore >/dev/null && [ -d /usr/share/std_srvs/srv ] && [ -d /usr/share/nav_msgs/msg ] \
-    && [ -x /usr/lib/genpy/genmsg_py.py ] && [ -d /usr/share/rostest/nodes ]
+    && [ -x /usr/lib/genpy/genmsg_py.py ] && [ -d /usr/share/rostest/nodes ] && command -v rosbag >/dev/null
 }
 
 missing=()
