@@ -4,7 +4,7 @@ time scale, with faults injected at random moments from a seed, and a check afte
 the suite recovered. Run it through scripts/soak.sh (which sets up the ROS environment).
 
 Faults (drawn from shuffled bags, so each kind comes about equally often):
-  master  kill -9 of the roscore this script started (rosmaster and rosout), a pause of 0-3 s
+  master  kill -9 of the roscore this script started (rosmaster and rosout), a pause of 0-5 s
           with no master, then a new roscore on the same port;
   kill    kill -9 of a random node of the suite: its worker (the ROS node proper) or its supervisor
           (the process roslaunch started), which takes its worker with it;
@@ -381,6 +381,9 @@ class Soak:
     # ---- sampling
     def sample(self, now, force=False):
         topics = self.probe.topics() if self.probe else {}
+        v = topics.get("vision/status")
+        if v and "frames" in v:
+            self.vision_last = (v["frames"], v["processed"])
         s = topics.get("mock/summary", {}).get("summary")
         if s:
             h = s.get("battery_hours", 0.0)
@@ -421,9 +424,8 @@ class Soak:
                 elif old_pids and n in old_pids and pid == old_pids[n]:
                     problem.append(n + " still the old pid %d" % pid)
                 elif same_pids and n in same_pids and pid != same_pids[n]:
-                    problem.append("%s restarted (pid %d -> %d): it crashed" % (n, same_pids[n], pid))
-                    same_pids = dict(same_pids, **{n: pid})
-                    self.failures.append("%s: %s restarted (pid changed) during %s" % (what, n, what))
+                    # Stays a problem until the bound: a node that crashed on bad input is a failure.
+                    problem.append("%s restarted (pid %s -> %d): it crashed" % (n, same_pids[n], pid))
             problem += missing_flow(self.probe.topics(), since, self.flows)
             if extra:
                 problem += extra()
@@ -444,7 +446,7 @@ class Soak:
             if time.time() > end:
                 raise RuntimeError("the master still answers 10 s after kill -9: not ours?")
             time.sleep(0.05)
-        pause = self.rng.uniform(0.0, 3.0)
+        pause = self.rng.uniform(0.0, self.a.master_down)
         self.idle(pause)
         t_up = self.start_core()
         self.start_probe()
@@ -642,6 +644,21 @@ class Soak:
                     self.failures.append("table %s went backwards at %.0f s: episodes, steps %s -> %s"
                                          % (f, t - (self.t_start or t), prev, cur))
                 prev = cur
+        # Learning went on to the end: the engagement tables' steps rose over the second half of the run.
+        if self.t_start and not getattr(self, "interrupted", None):
+            mid = self.t_start + (self.t_end - self.t_start) / 2
+
+            def steps_at(t):
+                total = 0
+                for f, samples in self.tables_seen.items():
+                    if f.startswith("engagement_"):
+                        ok = [c for ts, c in samples if ts <= t and "error" not in c]
+                        total += ok[-1]["steps"] if ok else 0
+                return total
+            self.steps_half = (steps_at(mid), steps_at(now))
+            if self.steps_half[1] <= self.steps_half[0]:
+                self.failures.append("the engagement tables learned nothing in the second half of the run (steps %d -> %d)"
+                                     % self.steps_half)
         for need in ["energy.yaml", "engagement_alice.yaml", "engagement_bob.yaml"]:
             if need not in final:
                 self.failures.append("no table %s at the end" % need)
@@ -720,8 +737,17 @@ class Soak:
         dur = ((getattr(self, "t_end", None) or time.time()) - self.t_start) if self.t_start else 0.0
         hours = self.hours_done + self.hours_last
         print()
-        print("soak: %.1f min of faults (seed %d, battery x%g, vision %s, save_period %g s), %.1f simulated battery hours"
-              % (dur / 60, a.seed, a.time_scale, "on" if a.vision else "off", a.save_period, hours))
+        print("soak: %.1f min (faults for %g min, then %g s without; seed %d, battery x%g, vision %s, save_period %g s),"
+              " %.1f simulated battery hours (summed over the mock's instances: its battery starts full again with"
+              " every restart of its worker)"
+              % (dur / 60, a.minutes, a.save_period + 3, a.seed, a.time_scale, "on" if a.vision else "off",
+                 a.save_period, hours))
+        if getattr(self, "vision_last", None):
+            f, pr = self.vision_last
+            print("  vision (its last instance): %d frames received, %d processed (%.0f %%; the rest dropped to keep up)"
+                  % (f, pr, 100.0 * pr / f if f else 0))
+        if getattr(self, "steps_half", None):
+            print("  engagement steps learned (all tables): %d at half time, %d at the end" % self.steps_half)
         if self.flat > 0:
             print("  (the mock's battery ran flat for %.0f s in one instance)" % self.flat)
         print()
@@ -790,11 +816,13 @@ def main():
     p.add_argument("--bound", type=float, default=30.0, help="seconds a fault has to be recovered in (default 30)")
     p.add_argument("--save-period", type=float, default=10.0, help="the learners' save_period (default 10 s)")
     p.add_argument("--respawn-delay", type=float, default=2.0)
+    p.add_argument("--master-down", type=float, default=5.0,
+                   help="a restarted master comes back 0 to this many s after the kill, plus its start (default 5)")
     p.add_argument("--warmup", type=float, default=10.0, help="seconds of quiet after the suite is up (default 10)")
     p.add_argument("--rss-period", type=float, default=10.0)
     p.add_argument("--rss-warmup", type=float, default=30.0, help="age before a worker's RSS counts (default 30 s)")
-    p.add_argument("--rss-tol-mb", type=float, default=8.0)
-    p.add_argument("--rss-tol-pct", type=float, default=10.0)
+    p.add_argument("--rss-tol-mb", type=float, default=3.0, help="RSS growth allowed: the larger of this (default 3 MB) and --rss-tol-pct")
+    p.add_argument("--rss-tol-pct", type=float, default=10.0, help="percent of the start (default 10)")
     p.add_argument("--table-period", type=float, default=10.0)
     p.add_argument("--robot", default="miro")
     p.add_argument("--dir", default=None, help="run folder (default: a new one under /tmp)")
@@ -814,7 +842,7 @@ def main():
     try:
         soak.run()
     except Stop as e:
-        interrupted = str(e)
+        interrupted = soak.interrupted = str(e)
     except RuntimeError as e:
         soak.failures.append(str(e))
     finally:
