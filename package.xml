@@ -7,7 +7,10 @@
     face-keyed softmax engagement learner, with a MiRo-E bridge and a mock robot. Rust (rosrust).
   </description>
   <maintainer email="miro-rl@example.org">miro_rl developers</maintainer>
+  <!-- Dual-licensed, at your option: MIT or Apache-2.0 (LICENSE-MIT, LICENSE-APACHE), as Cargo.toml's
+       "MIT OR Apache-2.0". The face models and test photos keep their own licences (README). -->
   <license>MIT</license>
+  <license>Apache-2.0</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>miro_rl_msgs</exec_depend>
   <exec_depend>miro2_msg</exec_depend>
