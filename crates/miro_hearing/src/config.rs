@@ -66,7 +66,9 @@ pub struct HearingConfig {
     /// Events with a lower confidence (0..1) are not reported.
     pub min_confidence: f64,
     pub while_moving: WhileMoving,
-    /// Audio this long after the motors stop still counts as during motion, seconds.
+    /// Audio this long after the motors stop still counts as during motion, seconds. (An onset
+    /// whose analysis window closes after the motors were reported running counts as well: their
+    /// start is reported late.)
     pub motor_holdoff: f64,
     /// A block where more than this fraction of a channel's samples sit at full scale is refused.
     pub max_saturated_fraction: f64,

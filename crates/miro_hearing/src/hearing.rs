@@ -78,7 +78,8 @@ pub struct Sound {
     pub lag_samples: f64,
     /// Window power over the background, dB.
     pub snr_db: f64,
-    /// Heard while (or just after) the robot's motors ran; only with `while_moving: flag`.
+    /// Heard while (or just after) the robot's motors ran, or they were reported running before
+    /// its analysis window closed; only with `while_moving: flag`.
     pub during_motion: bool,
 }
 
@@ -197,6 +198,10 @@ impl Hearing {
     /// onset's analysis window is complete, a Refused for input that cannot be used).
     pub fn handle(&mut self, input: Input<'_>, now: f64, out: &mut Vec<Event>) {
         if !now.is_finite() {
+            // A block at no time is not heard, and breaks the stream like any refused block.
+            if matches!(input, Input::Mics(_)) {
+                self.break_continuity();
+            }
             self.refuse(now, Refusal::NotFinite { value: now }, out);
             return;
         }
@@ -255,7 +260,10 @@ impl Hearing {
     fn block(&mut self, samples: &[i16], now: f64, out: &mut Vec<Event>) {
         if let Some(prev) = self.last_now {
             if now <= prev {
+                // Refused, and the stream broken: the audio round it is no longer known to be
+                // contiguous, so an onset in progress is dropped (nothing half-heard).
                 self.refuse(now, Refusal::TimeNotIncreasing { now, previous: prev }, out);
+                self.break_continuity();
                 return;
             }
         }
@@ -338,7 +346,16 @@ impl Hearing {
         }
     }
 
-    fn analyse(&mut self, p: Pending, out: &mut Vec<Event>) {
+    fn analyse(&mut self, mut p: Pending, out: &mut Vec<Event>) {
+        // The motors' start is reported late (odometry comes after the audio it goes with): an
+        // onset whose window closes with the motors running, or after they ran, was them starting.
+        if !p.during_motion && (self.moving || self.stopped_at >= p.t) {
+            if self.cfg.while_moving == WhileMoving::Ignore {
+                self.stats.ignored_moving += 1;
+                return;
+            }
+            p.during_motion = true;
+        }
         let w = self.cfg.window;
         let start = p.index.saturating_sub(self.cfg.pre_onset as u64).max(self.valid_from);
         let ring_len = self.ring[0].len() as u64;

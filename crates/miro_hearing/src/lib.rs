@@ -20,4 +20,4 @@ pub mod synth;
 pub use config::{HearingConfig, HearingFile, Refine, WhileMoving};
 pub use geometry::{MicArray, BLOCK_LEN, BLOCK_SAMPLES, BLOCK_SECONDS, SAMPLE_RATE};
 pub use hearing::{Event, Hearing, Input, Motors, Refusal, Sound, Stats};
-pub use synth::{RobotPose, Source, Synth, SynthConfig};
+pub use synth::{Motion, MotorNoise, RobotPose, Source, Synth, SynthConfig};

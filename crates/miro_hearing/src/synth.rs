@@ -5,14 +5,18 @@
 //! Each source holds its signal at 20 kHz (unit RMS over its length) and a level (RMS in
 //! counts at 1 m). Each microphone hears it delayed by distance / c (a windowed-sinc fractional
 //! delay, exact to well under 1 % of a sample below 8 kHz) and scaled by 1/distance. The
-//! background is independent Gaussian noise on every microphone. Randomness comes only from
-//! the seed given.
+//! background is independent Gaussian noise on every microphone. The robot's own motors
+//! ([`MotorNoise`], told the speeds with [`Synth::set_motion`]) add one low-passed noise from a
+//! point inside the body, the same signal on every microphone (delayed and scaled by distance),
+//! at a level that rises with the wheel, turn and head-joint speeds and follows them with a
+//! spin-up time constant. Randomness comes only from the seed given.
 
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
 
 use crate::geometry::{dist, MicArray, Vec3, BLOCK_LEN, BLOCK_SAMPLES, CHANNELS, SAMPLE_RATE, SPEED_OF_SOUND};
 
@@ -28,6 +32,8 @@ pub struct SynthConfig {
     /// Amplitude reflection coefficient of the floor (z = 0): each source also sounds from its
     /// mirror image below the floor, this much weaker (0: free field; a hard floor is near 1).
     pub floor_reflection: f64,
+    /// The robot's own motor noise (silent until [`Synth::set_motion`] says something moves).
+    pub motors: MotorNoise,
 }
 
 impl Default for SynthConfig {
@@ -37,9 +43,102 @@ impl Default for SynthConfig {
             speed_of_sound: SPEED_OF_SOUND,
             mics: MicArray::miro_e(),
             floor_reflection: 0.0,
+            motors: MotorNoise::default(),
         }
     }
 }
+
+/// The robot's own motors as the microphones hear them: RMS at the left ear, counts, per unit of
+/// speed of each kind of motion (the three add as independent noises), reached with a first-order
+/// lag of `time_constant` (the motors spin up and down), from a point `source` in the body frame.
+/// ASSUMPTION: MiRo-E's motor noise is not measured in the reference; the defaults make full
+/// wheel speed (0.4 m/s) about 1200 counts RMS (-29 dBFS) and keep motion below the hearing node's
+/// default "moving" thresholds (0.01 m/s, 0.05 rad/s, 0.1 rad/s) at or under 30 counts, half the
+/// mock's background noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MotorNoise {
+    /// Counts RMS per m/s of forward speed.
+    pub wheels: f64,
+    /// Counts RMS per rad/s of body turn.
+    pub turn: f64,
+    /// Counts RMS per rad/s of the fastest head joint (lift, yaw, pitch).
+    pub joints: f64,
+    /// Seconds the level takes to follow a change of speed (63 %).
+    pub time_constant: f64,
+    /// Low-pass corner of the noise, Hz (the motors and gears whine low).
+    pub corner_hz: f64,
+    /// Where the noise comes from, body frame (m): the drive motors, low in the body.
+    pub source: Vec3,
+}
+
+impl Default for MotorNoise {
+    fn default() -> Self {
+        MotorNoise {
+            wheels: 3000.0,
+            turn: 600.0,
+            joints: 300.0,
+            time_constant: 0.08,
+            corner_hz: 1500.0,
+            source: [0.0, 0.0, 0.05],
+        }
+    }
+}
+
+impl MotorNoise {
+    /// The problem with these values, if any (`key.field: why`).
+    pub fn check(&self, key: &str) -> Result<(), String> {
+        for (f, v, hi) in [("wheels", self.wheels, 1e5), ("turn", self.turn, 1e5), ("joints", self.joints, 1e5)] {
+            if !(v.is_finite() && (0.0..=hi).contains(&v)) {
+                return Err(format!("{key}.{f}: {v} must be within 0 .. {hi} counts per unit of speed"));
+            }
+        }
+        if !(self.time_constant.is_finite() && self.time_constant > 0.0 && self.time_constant <= 10.0) {
+            return Err(format!("{key}.time_constant: {} must be within (0, 10] s", self.time_constant));
+        }
+        if !(self.corner_hz.is_finite() && self.corner_hz >= 10.0 && self.corner_hz <= 9000.0) {
+            return Err(format!("{key}.corner_hz: {} must be within 10 .. 9000 Hz", self.corner_hz));
+        }
+        if self.source.iter().any(|v| !v.is_finite() || v.abs() > 1.0) {
+            return Err(format!("{key}.source: {:?} must be within 1 m of the body origin", self.source));
+        }
+        Ok(())
+    }
+
+    /// The level the motors settle at for `motion`, counts RMS at the left ear.
+    pub fn level(&self, motion: &Motion) -> f64 {
+        let parts =
+            [self.wheels * motion.linear.abs(), self.turn * motion.angular.abs(), self.joints * motion.joints.abs()];
+        let l = parts.iter().map(|p| p * p).sum::<f64>().sqrt();
+        if l.is_finite() {
+            l
+        } else {
+            0.0
+        }
+    }
+}
+
+/// How fast the robot moves: forward m/s, turn rad/s, the fastest head joint rad/s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    pub linear: f64,
+    pub angular: f64,
+    pub joints: f64,
+}
+
+/// The motor noise's running state: its level, filter and the last samples (for the delays).
+struct MotorState {
+    rng: Xoshiro256PlusPlus,
+    motion: Motion,
+    level: f64,
+    lowpass: f64,
+    history: [f64; MOTOR_HISTORY],
+    written: usize,
+}
+
+/// Samples of motor noise kept for the delays to the microphones (the farthest is well under
+/// 0.5 m away, 30 samples).
+const MOTOR_HISTORY: usize = 64;
 
 /// Where the robot is: world x, y (m), heading theta (rad, REP 103), and its head's yaw (rad).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -138,11 +237,30 @@ pub struct Synth {
     cfg: SynthConfig,
     rng: Xoshiro256PlusPlus,
     next: u64,
+    motor: MotorState,
 }
 
 impl Synth {
     pub fn new(cfg: SynthConfig, seed: u64) -> Self {
-        Synth { cfg, rng: Xoshiro256PlusPlus::seed_from_u64(seed), next: 0 }
+        let motor = MotorState {
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x6d6f_746f_7273),
+            motion: Motion::default(),
+            level: 0.0,
+            lowpass: 0.0,
+            history: [0.0; MOTOR_HISTORY],
+            written: 0,
+        };
+        Synth { cfg, rng: Xoshiro256PlusPlus::seed_from_u64(seed), next: 0, motor }
+    }
+
+    /// How fast the robot moves from the next block on (its motors' noise follows).
+    pub fn set_motion(&mut self, motion: Motion) {
+        self.motor.motion = motion;
+    }
+
+    /// The motor noise's level now, counts RMS at the left ear.
+    pub fn motor_level(&self) -> f64 {
+        self.motor.level
     }
 
     /// Start time of the next block, seconds.
@@ -190,8 +308,40 @@ impl Synth {
                 }
             }
         }
+        self.add_motors(&mut out, pose.head_yaw);
         self.next += BLOCK_SAMPLES as u64;
         out.map(|v| v.round().clamp(i16::MIN as f64, i16::MAX as f64) as i16)
+    }
+
+    /// The motors' noise, one signal heard on every microphone from inside the body.
+    fn add_motors(&mut self, out: &mut [f64; BLOCK_LEN], head_yaw: f64) {
+        let cfg = self.cfg.motors;
+        let m = &mut self.motor;
+        let target = cfg.level(&m.motion);
+        if target == 0.0 && m.level < 1e-3 {
+            m.level = 0.0;
+            return; // silent: draws nothing, so a still robot's audio is as without motors
+        }
+        let mics = self.cfg.mics.positions(head_yaw);
+        let d: [f64; CHANNELS] = std::array::from_fn(|c| dist(mics[c], cfg.source).max(0.02));
+        let nearest = d.iter().cloned().fold(f64::INFINITY, f64::min);
+        let delay: [usize; CHANNELS] = std::array::from_fn(|c| {
+            (((d[c] - nearest) / self.cfg.speed_of_sound * SAMPLE_RATE).round() as usize).min(MOTOR_HISTORY - 1)
+        });
+        let gain: [f64; CHANNELS] = std::array::from_fn(|c| d[0] / d[c]);
+        let follow = 1.0 - (-1.0 / (cfg.time_constant * SAMPLE_RATE)).exp();
+        let a = (-TAU * cfg.corner_hz / SAMPLE_RATE).exp();
+        let unit = ((1.0 + a) / (1.0 - a)).sqrt(); // the one-pole filter's output back to unit RMS
+        for i in 0..BLOCK_SAMPLES {
+            m.level += follow * (target - m.level);
+            m.lowpass = a * m.lowpass + (1.0 - a) * gaussian(&mut m.rng);
+            m.history[m.written % MOTOR_HISTORY] = m.level * unit * m.lowpass;
+            for c in 0..CHANNELS {
+                let k = (m.written + MOTOR_HISTORY - delay[c]) % MOTOR_HISTORY;
+                out[c * BLOCK_SAMPLES + i] += gain[c] * m.history[k];
+            }
+            m.written += 1;
+        }
     }
 }
 
@@ -256,6 +406,56 @@ mod tests {
         // The first sample the left ear hears comes before the right ear's.
         let first = |c: usize| x[c * BLOCK_SAMPLES..(c + 1) * BLOCK_SAMPLES].iter().position(|&v| v.abs() > 50);
         assert!(first(LEFT) < first(RIGHT), "{:?} {:?}", first(LEFT), first(RIGHT));
+    }
+
+    fn rms(x: &[i16]) -> f64 {
+        (x.iter().map(|&v| (v as f64).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
+    }
+
+    #[test]
+    fn motor_noise_rises_with_speed_is_correlated_and_silent_when_still() {
+        let cfg = SynthConfig { noise_rms: 0.0, ..SynthConfig::default() };
+        let mut s = Synth::new(cfg.clone(), 2);
+        let pose = RobotPose::default();
+        assert!(s.block(&[], &pose).iter().all(|&v| v == 0), "a still robot makes no motor noise");
+        let mut level_at = |v: f64| {
+            s.set_motion(Motion { linear: v, ..Motion::default() });
+            for _ in 0..20 {
+                s.block(&[], &pose); // half a second: the level has settled
+            }
+            let x = s.block(&[], &pose);
+            (rms(&x[LEFT * BLOCK_SAMPLES..(LEFT + 1) * BLOCK_SAMPLES]), x)
+        };
+        let (slow, _) = level_at(0.05);
+        let (fast, x) = level_at(0.3);
+        let want = cfg.motors.wheels * 0.3;
+        assert!((fast - want).abs() < 0.15 * want, "{fast} vs {want}");
+        assert!(fast > 4.0 * slow, "{fast} {slow}");
+        // One source inside the body: the ears' signals are nearly the same (correlation > 0.9).
+        let (l, r) = (&x[LEFT * BLOCK_SAMPLES..][..BLOCK_SAMPLES], &x[RIGHT * BLOCK_SAMPLES..][..BLOCK_SAMPLES]);
+        let dot = |a: &[i16], b: &[i16]| a.iter().zip(b).map(|(&p, &q)| p as f64 * q as f64).sum::<f64>();
+        let corr = dot(l, r) / (dot(l, l) * dot(r, r)).sqrt();
+        assert!(corr > 0.9, "{corr}");
+        // Stopping: the level falls away with the time constant.
+        let mut s2 = Synth::new(cfg, 2);
+        s2.set_motion(Motion { angular: 1.0, ..Motion::default() });
+        for _ in 0..20 {
+            s2.block(&[], &pose);
+        }
+        s2.set_motion(Motion::default());
+        for _ in 0..20 {
+            s2.block(&[], &pose);
+        }
+        assert!(s2.motor_level() < 0.01 * 600.0, "{}", s2.motor_level());
+    }
+
+    #[test]
+    fn motor_noise_config_is_checked() {
+        assert!(MotorNoise::default().check("m").is_ok());
+        let bad = MotorNoise { time_constant: 0.0, ..MotorNoise::default() };
+        assert!(bad.check("m").unwrap_err().contains("m.time_constant"));
+        assert!(MotorNoise { wheels: f64::NAN, ..MotorNoise::default() }.check("m").is_err());
+        assert!(MotorNoise { source: [2.0, 0.0, 0.0], ..MotorNoise::default() }.check("m").is_err());
     }
 
     #[test]
