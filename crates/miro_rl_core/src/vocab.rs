@@ -27,6 +27,11 @@ pub trait Vocab: Copy + Eq + Debug + IntoEnumIterator + Into<&'static str> + Fro
         s.parse().map_err(|_| UnknownWord { what: Self::WHAT, word: s.to_string(), expected: Self::expected() })
     }
 
+    /// Every word, in declaration order.
+    fn all() -> Vec<Self> {
+        Self::iter().collect()
+    }
+
     /// Every label, comma separated.
     fn expected() -> String {
         Self::iter().map(|v| v.text()).collect::<Vec<_>>().join(", ")
