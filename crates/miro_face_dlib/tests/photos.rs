@@ -183,11 +183,8 @@ fn the_pipeline_enrolls_from_frames_and_names_people_in_camera_frames() {
         println!("{file}: faces {labels:?}, person seen {seen:?}");
         assert!(!labels.is_empty(), "{file}: no face found in the camera frame");
         assert!(labels.iter().all(|l| l == expected), "{file}: {labels:?}");
-        if expected == "_guest" {
-            assert!(seen.is_empty(), "{file}: {seen:?}");
-        } else {
-            assert!(seen.len() >= 2 && seen.iter().all(|s| *s == expected), "{file}: {seen:?}");
-        }
+        // Once its track is confirmed the face engages as itself, or as the guest.
+        assert!(seen.len() >= 2 && seen.iter().all(|s| *s == expected), "{file}: {seen:?}");
     }
 }
 

@@ -4,7 +4,8 @@
 //! Inputs are decoded frames (per camera, with their stamps), enrollment and forget requests, and
 //! ticks. Per frame: detect faces, associate them with the camera's tracks, recognise the tracks
 //! that are due (new and unconfirmed ones, confirmed ones only every `recheck_after`), and report
-//! every face plus a `PersonSeen` for each confirmed enrolled person. Enrollment collects the
+//! every face plus a `PersonSeen` for each confirmed enrolled person, and for the first confirmed
+//! face of the frame that matches no one enrolled (as [`GUEST`]). Enrollment collects the
 //! embeddings of the single face in view for the requested duration; it is refused when several
 //! faces are in view, when no face was seen, when the samples disagree, or when the face is
 //! already enrolled as someone else. The caller saves the gallery on `GalleryChanged`.
@@ -62,6 +63,27 @@ impl Validate for EnrollConfig {
         check_range(p, "min_samples", self.min_samples as f64, 1.0, self.max_samples as f64, false)?;
         check_range(p, "max_duration", self.max_duration, 0.0, 3600.0, true)?;
         Ok(())
+    }
+}
+
+impl EnrollConfig {
+    /// The duration an enroll request (`miro_rl_msgs/Enroll`'s `duration`) asks for, as
+    /// [`Input::Enroll`] takes it: 0 asks for `default`; anything else is passed on as given, and
+    /// the pipeline refuses it unless it is in (0, `max_duration`] (negative, NaN, infinite, too long).
+    pub fn requested_duration(requested: f32, default: f64) -> f64 {
+        if requested == 0.0 {
+            default
+        } else {
+            f64::from(requested)
+        }
+    }
+
+    /// How long a caller waits for the answer to an enroll request: the longest enrollment
+    /// allowed plus `margin` seconds, whatever the request asked for (a config that passed
+    /// [`Validate`] and a finite, non-negative margin give a finite wait).
+    pub fn reply_timeout(&self, margin: f64) -> std::time::Duration {
+        std::time::Duration::try_from_secs_f64(self.max_duration + margin)
+            .unwrap_or(std::time::Duration::from_secs(3600))
     }
 }
 
@@ -193,7 +215,9 @@ pub enum Event {
         height: u32,
         faces: Vec<FaceReport>,
     },
-    /// An enrolled person is in view (confirmed track), once per frame that shows them.
+    /// An enrolled person is in view (confirmed track), once per frame that shows them; or, as
+    /// [`GUEST`], a confirmed face that matches no one (at most one guest per frame), with a
+    /// confidence that grows with its distance past the threshold (at least 0.5).
     PersonSeen {
         camera: Camera,
         stamp: f64,
@@ -473,6 +497,8 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
 
         let mut faces = Vec::with_capacity(detections.len());
         let mut seen = Vec::new();
+        let mut guest_seen = false;
+        let threshold = self.gallery.threshold;
         for (d, &track) in detections.iter().zip(&tracks) {
             let ident = self.tracker.identity(track);
             let report = FaceReport {
@@ -486,8 +512,16 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
                 distance: ident.as_ref().map_or(f32::INFINITY, |i| i.distance),
                 confidence: ident.as_ref().map_or(0.0, |i| i.confidence),
             };
-            if let (true, Some(id)) = (report.confirmed, &report.id) {
-                seen.push(Event::PersonSeen { camera, stamp, id: id.clone(), confidence: report.confidence, track });
+            match (&report.id, report.confirmed) {
+                (Some(id), true) => {
+                    seen.push(Event::PersonSeen { camera, stamp, id: id.clone(), confidence: report.confidence, track })
+                }
+                (None, true) if report.recognised && !guest_seen => {
+                    guest_seen = true;
+                    let confidence = (1.0 - threshold / report.distance.max(threshold)).clamp(0.0, 1.0).max(0.5);
+                    seen.push(Event::PersonSeen { camera, stamp, id: GUEST.into(), confidence, track });
+                }
+                _ => {}
             }
             faces.push(report);
         }
@@ -609,8 +643,14 @@ mod tests {
             assert_eq!(f[0].id, None);
             assert_eq!(f[0].label(), "_guest");
             assert!(f[0].recognised);
-            assert!(persons_seen(&ev).is_empty());
+            // The guest engages once the track is confirmed (the 2nd vote), never as alice or bob.
+            let want: Vec<String> = if f[0].confirmed { vec![GUEST.into()] } else { vec![] };
+            assert_eq!(persons_seen(&ev), want, "frame {k}");
+            assert_eq!(f[0].confirmed, k >= 1, "frame {k}");
         }
+        // Two unknown faces in one frame: one guest.
+        let ev = show(&mut v, &[(b(300.0, 100.0), BLUE), (b(100.0, 100.0), BLUE)], 0.6);
+        assert!(persons_seen(&ev).len() <= 1);
     }
 
     #[test]
@@ -633,7 +673,7 @@ mod tests {
             last = show(&mut v, &[(b(100.0, 100.0), BLUE)], k as f64 * 0.1);
         }
         assert_eq!(faces_of(&last)[0].id, None);
-        assert!(persons_seen(&last).is_empty());
+        assert!(!persons_seen(&last).contains(&"alice".to_string()));
     }
 
     #[test]
@@ -732,7 +772,7 @@ mod tests {
         assert_eq!(out, vec![Event::Forgotten { id: "alice".into(), existed: true }, Event::GalleryChanged]);
         let ev = show(&mut v, &[(b(100.0, 100.0), RED)], 0.3);
         assert_eq!(faces_of(&ev)[0].id, None);
-        assert!(persons_seen(&ev).is_empty());
+        assert!(!persons_seen(&ev).contains(&"alice".to_string()));
         out.clear();
         v.handle(Input::Forget { id: "alice".into() }, 0.4, &mut out);
         assert_eq!(out, vec![Event::Forgotten { id: "alice".into(), existed: false }]);

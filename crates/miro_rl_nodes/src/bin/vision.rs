@@ -28,7 +28,7 @@ use miro_vision::camera::CameraModel;
 use miro_vision::face::{Embedding, EncodeError, FaceBox, FaceEncoder, ModelInfo};
 use miro_vision::frame::{check_format, decode_jpeg, encode_jpeg, FrameLimits};
 use miro_vision::gallery::Gallery;
-use miro_vision::pipeline::{Camera, Event, FaceReport, Input, Vision, VisionConfig};
+use miro_vision::pipeline::{Camera, EnrollConfig, Event, FaceReport, Input, Vision, VisionConfig};
 use rosrust::{ros_info, ros_warn};
 
 type EnrollReply = Sender<Result<(String, u32), String>>;
@@ -274,11 +274,6 @@ impl Worker {
             match e {
                 Event::Faces { camera, stamp, width, height, faces } => {
                     let model = model.copied().unwrap_or_else(|| CameraModel::miro_e(width, height));
-                    // A face that the pipeline has settled on as no one enrolled engages as the guest.
-                    if let Some(g) = faces.iter().find(|f| f.recognised && f.confirmed && f.id.is_none()) {
-                        let confidence = (1.0 - threshold / g.distance.max(threshold)).clamp(0.0, 1.0);
-                        self.person(stamp, camera, GUEST, confidence.max(0.5));
-                    }
                     let faces = faces.iter().map(|f| face_msg(f, &model, threshold)).collect();
                     self.topics.faces.send(miro_rl_msgs::Faces {
                         header: header(stamp, camera),
@@ -466,14 +461,15 @@ fn main() {
             })?);
         }
         let enroll_default = s.enroll_duration;
+        // However long a request asks for (NaN, infinite, huge: the pipeline refuses those), the
+        // wait for the answer is the longest enrollment allowed plus a margin.
+        let enroll_wait = s.vision.enroll.reply_timeout(30.0);
         let enroll_jobs = jobs.clone();
         let _enroll = rosrust::service::<miro_rl_msgs::Enroll, _>("~enroll", move |req| {
             let (tx, rx) = mpsc::channel();
-            let duration = if req.duration > 0.0 { req.duration as f64 } else { enroll_default };
+            let duration = EnrollConfig::requested_duration(req.duration, enroll_default);
             enroll_jobs.send(Job::Enroll(req.id, duration, tx)).map_err(|_| "the vision worker has stopped")?;
-            let reply = rx
-                .recv_timeout(Duration::from_secs_f64(duration + 30.0))
-                .map_err(|_| "no answer from the vision worker")?;
+            let reply = rx.recv_timeout(enroll_wait).map_err(|_| "no answer from the vision worker")?;
             Ok(match reply {
                 Ok((message, samples)) => miro_rl_msgs::EnrollRes { success: true, message, samples },
                 Err(message) => miro_rl_msgs::EnrollRes { success: false, message, samples: 0 },
