@@ -174,7 +174,16 @@ impl Validate for RoomConfig {
         check_range(&s, "floor_level", f64::from(self.sensors.floor_level), 0.0, 1.0, true)?;
         check_range(&s, "edge_blur", self.sensors.edge_blur, 0.0, 0.2, true)?;
         check_range(&s, "sonar_half_angle", self.sensors.sonar_half_angle, 0.0, 1.5, true)?;
-        check_range(&s, "sonar_min", self.sensors.sonar_min, 0.0, 1.0, false)
+        check_range(&s, "sonar_min", self.sensors.sonar_min, 0.0, 1.0, false)?;
+        for (i, (x, y)) in self.sensors.cliff_sensors.iter().enumerate() {
+            for (j, v) in [*x, *y].into_iter().enumerate() {
+                check_range(&s, &format!("cliff_sensors[{i}][{j}]"), v, -0.5, 0.5, false)?;
+            }
+        }
+        check_range(&s, "joint_rate", self.sensors.joint_rate, 0.0, 100.0, true)?;
+        check_range(&s, "bearing_noise", self.sensors.bearing_noise, 0.0, 1.0, false)?;
+        check_range(&s, "range_noise", self.sensors.range_noise, 0.0, 1.0, false)?;
+        check_range(&s, "face_height", self.sensors.face_height, -5.0, 5.0, false)
     }
 }
 

@@ -131,6 +131,9 @@ impl TableFile {
                 }
             }
         }
+        if let Some((name, v)) = f.hyperparameters.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(TableError::Shape(format!("hyperparameter {name} is {v}, not a finite number")));
+        }
         if f.temperature == Some(0.0) {
             return Err(TableError::Shape("temperature 0 is not a softmax temperature".into()));
         }

@@ -96,9 +96,12 @@ pub fn load_table_if_present(
     }
 }
 
-/// Saves a table atomically.
+/// Saves a table atomically. A table the loader would refuse (a value that is not finite, a
+/// wrong shape or version) is refused instead, and the file is left as it was.
 pub fn save_table(path: &Path, file: &TableFile) -> Result<(), StoreError> {
-    write_atomic(path, file.to_yaml().as_bytes())
+    let text = file.to_yaml();
+    TableFile::from_yaml(&text).map_err(|source| StoreError::Table { path: path.to_path_buf(), source })?;
+    write_atomic(path, text.as_bytes())
 }
 
 /// Writes `bytes` to `path` so that readers (and a crash) see the old content or the new one,

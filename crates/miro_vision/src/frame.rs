@@ -125,10 +125,13 @@ pub fn to_full_frame(coord: f32, scale: u32) -> f32 {
 
 /// Averages `scale` x `scale` boxes (the ball detector's reduction of wide frames, and `synth::prepare_photo`).
 /// Partial boxes at the right and bottom edges are dropped; an image smaller than one box yields a 1x1 image of
-/// what there is.
+/// what there is; an empty image (no rows or no columns) yields an empty image.
 pub fn box_downscale(img: &RgbImage, scale: u32) -> RgbImage {
     let scale = scale.max(1);
     let (w, h) = img.dimensions();
+    if w == 0 || h == 0 {
+        return RgbImage::new(0, 0);
+    }
     let (ow, oh) = ((w / scale).max(1), (h / scale).max(1));
     let (bw, bh) = (scale.min(w), scale.min(h));
     let src = img.as_raw();

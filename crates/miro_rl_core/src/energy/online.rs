@@ -178,8 +178,13 @@ impl OnlineEnergy {
     }
 
     /// A battery reading (the caller has checked it is a sane, finite voltage). A step when the
-    /// tracked level changed.
+    /// tracked level changed. A reading that is not a finite number, or so absurd that the filter
+    /// would leave the finite numbers, is refused here too: no step, nothing tracked or learned.
     pub fn reading<R: Rng + ?Sized>(&mut self, voltage: f64, rng: &mut R) -> Option<Step> {
+        let filtered = self.tracker.voltage().map_or(voltage, |f| f + self.online.voltage_smoothing * (voltage - f));
+        if !(voltage.is_finite() && filtered.is_finite()) {
+            return None;
+        }
         let (level, changed) = self.tracker.update(voltage, &self.cfg.voltage_map);
         changed.then(|| self.step(level, rng))
     }

@@ -202,8 +202,12 @@ impl EngagementLearner {
 
     /// Handles one input at time `now`: first ends the episode if its person has not been seen
     /// for `person_timeout`, then takes the input, then advances: closes a step whose reward
-    /// window has passed, and chooses the next action when none is under way.
+    /// window has passed, and chooses the next action when none is under way. An input at a time
+    /// that is not a finite number is refused: nothing changes, nothing is learned.
     pub fn handle<R: Rng + ?Sized>(&mut self, input: Input, now: f64, rng: &mut R, out: &mut Vec<Event>) {
+        if !now.is_finite() {
+            return;
+        }
         if self.episode.as_ref().is_some_and(|e| now > e.last_seen + self.cfg.person_timeout) {
             self.end_episode(EndReason::PersonLost, out);
         }
