@@ -9,6 +9,9 @@ use crate::qtable::QTable;
 
 pub const SCHEMA: &str = "miro_rl/qtable";
 pub const VERSION: u32 = 1;
+/// Largest |Q| a table file may hold: far beyond what these learners reach (rewards are at most
+/// 1e6 a step), and far enough from the largest float that learning on it cannot overflow.
+pub const MAX_Q: f64 = 1e15;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, strum::Display, strum::IntoStaticStr)]
 #[serde(rename_all = "snake_case")]
@@ -61,7 +64,7 @@ pub enum TableError {
     Mismatch { what: &'static str, expected: String, found: String },
     #[error("table shape is wrong: {0}")]
     Shape(String),
-    #[error("Q({state}, {action}) is {value}, not a finite number")]
+    #[error("Q({state}, {action}) is {value}, not a finite number within ±{MAX_Q:e}")]
     NotFinite { state: String, action: String, value: f64 },
 }
 
@@ -116,7 +119,7 @@ impl TableFile {
                 )));
             }
             for (a, v) in f.actions.iter().zip(row) {
-                if !v.is_finite() {
+                if !(v.is_finite() && v.abs() <= MAX_Q) {
                     return Err(TableError::NotFinite { state: s.clone(), action: a.clone(), value: *v });
                 }
             }

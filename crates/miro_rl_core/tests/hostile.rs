@@ -473,3 +473,93 @@ fn a_nan_hyperparameter_is_refused_regression() {
     assert!(text.contains(".nan"));
     assert!(matches!(TableFile::from_yaml(&text), Err(TableError::Shape(m)) if m.contains("discount")));
 }
+
+proptest! {
+    #![proptest_config(config(200))]
+
+    #[test]
+    fn any_valid_energy_config_trains_a_finite_table(
+        play in prop_oneof![Just(100.0), -1e300..1e300f64, Just(f64::MAX), Just(-f64::MAX)],
+        dock in prop_oneof![Just(-100.0), -1e300..1e300f64, Just(f64::MAX)],
+        penalty in prop_oneof![Just(100.0), 0.0..1e300f64, Just(f64::MAX)],
+        discount in prop_oneof![Just(0.9), Just(1.0), 0.0..=1.0f64],
+        learning_rate in prop_oneof![Just(0.1), Just(1.0), 1e-9..=1.0f64],
+        seed in any::<u64>(),
+    ) {
+        use miro_rl_core::config::Validate;
+        let mut cfg = EnergyConfig::default();
+        cfg.environment.play_reward = play;
+        cfg.environment.dock_reward = dock;
+        cfg.environment.depletion_penalty_per_step = penalty;
+        cfg.learning.discount = discount;
+        cfg.learning.learning_rate = learning_rate;
+        cfg.learning.episodes = 20;
+        cfg.learning.max_steps = 200;
+        if cfg.validate("energy").is_ok() {
+            let t = energy::train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed)).table;
+            prop_assert!(t.is_finite(), "a valid config trained a table that is not finite: {:?}\n{:?}", cfg, t);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(config(200))]
+
+    #[test]
+    fn any_table_the_loader_accepts_stays_finite_while_learning(
+        values in prop::collection::vec(prop_oneof![3 => -1e3..1e3f64, 1 => -f64::MAX..f64::MAX, 1 => prop_oneof![Just(f64::MAX), Just(-f64::MAX), Just(1e308), Just(-1e308)]], 12),
+        pats in prop::collection::vec(any::<bool>(), 1..60),
+        seed in any::<u64>(),
+    ) {
+        // A table file that loads (finite values, however large), then the largest rewards a valid
+        // config allows and the largest discount: learning never leaves the finite numbers.
+        let mut good = engagement_file();
+        good.q = values.chunks(engagement::N_ACTIONS).map(<[f64]>::to_vec).collect();
+        let Ok(f) = TableFile::from_yaml(&good.to_yaml()) else { return Ok(()) };
+        let table = f.table(f.kind, &engagement::state_labels(), &engagement::action_labels()).unwrap();
+        let cfg = EngagementConfig {
+            persons: vec!["alice".into()],
+            head_pat_reward: 1e6,
+            discount: 1.0,
+            learning_rate: 1.0,
+            learn_unrewarded_steps: true,
+            ..EngagementConfig::default()
+        };
+        let mut l = EngagementLearner::new(cfg.clone());
+        l.insert_model("alice", engagement::PersonModel::from_table_file(&f, table, &cfg)).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut ev = Vec::new();
+        let mut t = 0.0;
+        for pat in pats {
+            t += 0.5;
+            l.handle(Input::PersonSeen("alice".into()), t, &mut rng, &mut ev);
+            if pat {
+                l.handle(Input::HeadPat, t + 0.1, &mut rng, &mut ev);
+            }
+            t += 6.0;
+            l.handle(Input::PersonSeen("alice".into()), t, &mut rng, &mut ev);
+            let m = l.model("alice").unwrap();
+            prop_assert!(m.table.is_finite(), "{:?}", m.table);
+        }
+    }
+}
+
+#[test]
+fn huge_rewards_and_q_values_are_refused_regression() {
+    // Found by any_valid_energy_config_trains_a_finite_table: a reward of f64::MAX passed the
+    // energy config's check (finite) and trained a table of infinities; and by
+    // any_table_the_loader_accepts_stays_finite_while_learning: a table file of finite but huge
+    // values (1e308) loaded, and one head pat made it infinite.
+    use miro_rl_core::config::Validate;
+    let mut cfg = EnergyConfig::default();
+    cfg.environment.dock_reward = f64::MAX;
+    assert_eq!(cfg.validate("energy").unwrap_err().key, "energy.environment.dock_reward");
+    let mut cfg = EnergyConfig::default();
+    cfg.environment.depletion_penalty_per_step = 1e7;
+    assert_eq!(cfg.validate("energy").unwrap_err().key, "energy.environment.depletion_penalty_per_step");
+    let mut f = engagement_file();
+    f.q[1][1] = 1e308;
+    assert!(matches!(TableFile::from_yaml(&f.to_yaml()), Err(TableError::NotFinite { value, .. }) if value == 1e308));
+    f.q[1][1] = -1e15;
+    assert!(TableFile::from_yaml(&f.to_yaml()).is_ok());
+}

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::MAX_LEVEL;
-use crate::config::{check_finite, check_range, join, ConfigError, Validate};
+use crate::config::{check_range, join, ConfigError, Validate};
 
 /// Q-learning hyper-parameters; the defaults are the paper's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,9 +79,11 @@ impl Default for EnvironmentParams {
 
 impl Validate for EnvironmentParams {
     fn validate(&self, p: &str) -> Result<(), ConfigError> {
-        check_finite(p, "play_reward", self.play_reward)?;
-        check_finite(p, "dock_reward", self.dock_reward)?;
-        check_range(p, "depletion_penalty_per_step", self.depletion_penalty_per_step, 0.0, f64::MAX, false)?;
+        // Bounded (as the engagement level's head_pat_reward) so that no valid config can train
+        // a table out of the finite numbers.
+        check_range(p, "play_reward", self.play_reward, -1e6, 1e6, false)?;
+        check_range(p, "dock_reward", self.dock_reward, -1e6, 1e6, false)?;
+        check_range(p, "depletion_penalty_per_step", self.depletion_penalty_per_step, 0.0, 1e6, false)?;
         check_range(p, "drain_probability", self.drain_probability, 0.0, 1.0, true)?;
         if !(1..=MAX_LEVEL).contains(&self.charge_levels_per_step) {
             return Err(ConfigError::new(

@@ -159,7 +159,14 @@ enum Tag<'a> {
 struct Parser<'a> {
     s: &'a str,
     pos: usize,
+    /// How deep in nested values the parser is (bounded: each level is a recursion).
+    depth: usize,
 }
+
+/// Deepest nesting of arrays and structs accepted. A ROS master's answers nest a few levels (the
+/// param tree, the system state); an answer nested deeper is refused, not parsed into a stack
+/// overflow (which aborts the process, supervisor and node with it).
+const MAX_DEPTH: usize = 256;
 
 impl<'a> Parser<'a> {
     fn err<T>(&self, what: &str) -> Result<T, Error> {
@@ -232,8 +239,18 @@ impl<'a> Parser<'a> {
         unescape(&rest[..end]).ok_or_else(|| Error::Malformed(format!("bad entity before byte {}", self.pos)))
     }
 
-    /// `<value>...</value>` (the opening tag already read unless `open` is false).
+    /// `<value>...</value>`, nested at most [`MAX_DEPTH`] deep.
     fn value(&mut self) -> Result<Value, Error> {
+        if self.depth >= MAX_DEPTH {
+            return self.err(&format!("values nested more than {MAX_DEPTH} deep"));
+        }
+        self.depth += 1;
+        let v = self.value_here();
+        self.depth -= 1;
+        v
+    }
+
+    fn value_here(&mut self) -> Result<Value, Error> {
         match self.tag()? {
             Tag::Open("value") => {}
             Tag::Empty("value") => return Ok(Value::String(String::new())),
@@ -353,7 +370,7 @@ fn unescape(s: &str) -> Option<String> {
 
 /// The value of a `<methodResponse>` (its single param), or its fault.
 pub fn decode_response(body: &str) -> Result<Value, Error> {
-    let mut p = Parser { s: body, pos: 0 };
+    let mut p = Parser { s: body, pos: 0, depth: 0 };
     p.expect_open("methodResponse")?;
     let v = match p.tag()? {
         Tag::Open("params") => {
@@ -537,6 +554,23 @@ mod tests {
         ] {
             assert!(matches!(decode_response(bad), Err(Error::Malformed(_))), "{bad:?}");
         }
+    }
+
+    #[test]
+    fn deep_nesting_is_refused_not_a_stack_overflow() {
+        // Found by fuzzing decode_response (a copy, in a scratch crate): an answer of 200 000
+        // nested arrays (8.6 MB) overflowed the stack, which aborts the supervisor.
+        let nested = |depth: usize| {
+            format!(
+                "<methodResponse><params><param>{}<value><int>1</int></value>{}</param></params></methodResponse>",
+                "<value><array><data>".repeat(depth),
+                "</data></array></value>".repeat(depth)
+            )
+        };
+        let ok = decode_response(&nested(MAX_DEPTH - 1)).unwrap();
+        assert!(matches!(ok, Value::Array(_)));
+        let e = decode_response(&nested(200_000)).unwrap_err();
+        assert!(matches!(&e, Error::Malformed(m) if m.contains("nested")), "{e}");
     }
 
     #[test]
