@@ -1,7 +1,22 @@
 //! What every node shares: start-up with errors that keep their cause, private params with
 //! errors that name the key (and the config file it came from), the robot name, the data folder,
-//! a monotonic clock, and the two things every callback does: take the node's state
-//! ([`Shared`]) and publish ([`Topic`]).
+//! the two clocks (ROS time and a monotonic one, see below), and the two things every callback
+//! does: take the node's state ([`Shared`]) and publish ([`Topic`]).
+//!
+//! Time, in one place:
+//! - **ROS time** ([`ros_now`], [`input_time`]) drives everything a node decides or learns: it is
+//!   the system clock, or under `/use_sim_time` the `/clock` topic (rosrust 0.9 reads
+//!   `/use_sim_time` once at init and then subscribes to `/clock` itself; until the first `/clock`
+//!   message ROS time is 0). The learners feed their cores the *header stamp* of each input (the
+//!   receive time when the stamp is 0, as from `rostopic pub`), as absolute ROS time in seconds
+//!   (f64: about 0.24 µs resolution at today's 1.8e9 s, far below anything the cores time), so a
+//!   `rosbag play --clock` of a trial hands them the very same times. Sleeping until a deadline
+//!   in ROS time is [`Shared::wait_until`], which works under sim time (slices of at most
+//!   [`SIM_SLICE`] re-check the clock) and is still woken at once by a callback or SIGINT.
+//! - The **monotonic clock** ([`Clock`], from `Instant`) is for what guards the hardware or the
+//!   process rather than the trial: the bridge's sensor staleness, touch debouncing and action
+//!   timeout, the mock's physics, the supervisor, and the learners' periodic saves (they bound
+//!   what a `kill -9` loses in real seconds, and must go on while sim time stands still).
 //!
 //! Failure policy, in one place:
 //! - A start-up error (bad param, unreadable table, no master) is logged with its whole cause
@@ -175,7 +190,67 @@ pub fn data_dir() -> Result<PathBuf, NodeError> {
     Ok(dir)
 }
 
-/// Seconds since the node started: the time the sans-IO cores are driven with.
+/// ROS time now, in seconds: the system clock, or `/clock` under `/use_sim_time` (0 until the
+/// first `/clock` message). See the module docs.
+pub fn ros_now() -> f64 {
+    rosrust::now().seconds()
+}
+
+/// Whether this node runs on simulated time (`/use_sim_time` true when it started, as rosrust
+/// read it at init).
+pub fn sim_time() -> bool {
+    static SIM: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *SIM.get_or_init(|| rosrust::param("/use_sim_time").and_then(|p| p.get::<bool>().ok()).unwrap_or(false))
+}
+
+/// How far ahead of ROS time now a stamp may be before it counts as another host's clock.
+pub const MAX_AHEAD: f64 = 1.0;
+
+/// The time of an input, in ROS seconds: its header `stamp`, or ROS time now when the stamp is
+/// 0 (`rostopic pub`, a publisher that does not stamp) or more than [`MAX_AHEAD`] ahead of now
+/// (another host's clock is ahead: run chrony or NTP). Both fallbacks warn, at most every 10 s.
+pub fn input_time(stamp: rosrust::Time, what: &str) -> f64 {
+    let now = ros_now();
+    if stamp.sec == 0 && stamp.nsec == 0 {
+        rosrust::ros_warn_throttle!(10.0, "{what} without a header stamp: using the time it arrived");
+        return now;
+    }
+    let t = stamp.seconds();
+    if now > 0.0 && t > now + MAX_AHEAD {
+        rosrust::ros_warn_throttle!(
+            10.0,
+            "{what} stamped {:.3} s ahead of this host's ROS time (are the hosts' clocks synchronised?): \
+             using the time it arrived",
+            t - now
+        );
+        return now;
+    }
+    t
+}
+
+/// A time in ROS seconds as a header stamp.
+pub fn stamp(t: f64) -> rosrust::Time {
+    rosrust::Time::from_nanos((t.max(0.0) * 1e9).round() as i64)
+}
+
+/// A header stamped `t` (ROS seconds) in frame `frame_id` (empty: none applies).
+pub fn header_at(t: f64, frame_id: &str) -> crate::msgs::std_msgs::Header {
+    crate::msgs::std_msgs::Header { stamp: stamp(t), frame_id: frame_id.into(), ..Default::default() }
+}
+
+/// A header stamped with ROS time now, in frame `frame_id`.
+pub fn header_now(frame_id: &str) -> crate::msgs::std_msgs::Header {
+    crate::msgs::std_msgs::Header { stamp: rosrust::now(), frame_id: frame_id.into(), ..Default::default() }
+}
+
+/// The longest a [`Shared::wait_until`] sleeps on a deadline in ROS time before it looks at the
+/// clock again, under sim time (`/clock` may run at any rate, or stand still).
+pub const SIM_SLICE: Duration = Duration::from_millis(20);
+/// The same on wall-clock ROS time (catches the system clock being set).
+pub const WALL_SLICE: Duration = Duration::from_secs(1);
+
+/// Seconds since the node started, on the monotonic clock: for hardware timeouts and saves, not
+/// for decisions (see the module docs).
 #[derive(Debug, Clone, Copy)]
 pub struct Clock(Instant);
 
@@ -255,6 +330,26 @@ impl<T> Shared<T> {
             Some(t) => {
                 cv.wait_timeout(guard, t.saturating_duration_since(Instant::now())).unwrap_or_else(|_| poisoned()).0
             }
+        }
+    }
+
+    /// Releases the state until [`Self::wake`], or ROS time `ros` (seconds), or the instant
+    /// `wall`, whichever comes first (`None`: no such deadline); under sim time it returns after
+    /// at most [`SIM_SLICE`] while a ROS deadline is set, so the caller, which re-checks its
+    /// deadlines after every return anyway, follows `/clock` without a busy loop.
+    pub fn wait_until<'a>(
+        &'a self,
+        guard: MutexGuard<'a, T>,
+        ros: Option<f64>,
+        wall: Option<Instant>,
+    ) -> MutexGuard<'a, T> {
+        let slice = if sim_time() { SIM_SLICE } else { WALL_SLICE };
+        let ros = ros.map(|t| Duration::from_secs_f64((t - ros_now()).clamp(0.0, 3600.0)).min(slice));
+        let wall = wall.map(|t| t.saturating_duration_since(Instant::now()));
+        let cv = &self.0 .1;
+        match ros.into_iter().chain(wall).min() {
+            None => cv.wait(guard).unwrap_or_else(|_| poisoned()),
+            Some(d) => cv.wait_timeout(guard, d).unwrap_or_else(|_| poisoned()).0,
         }
     }
 

@@ -3,4 +3,5 @@
 
 pub mod common;
 pub mod msgs;
+pub mod reorder;
 pub mod supervise;

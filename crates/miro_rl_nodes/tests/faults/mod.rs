@@ -133,6 +133,13 @@ impl Env {
             .stdin(Stdio::null());
     }
 
+    /// A command for `exe` with this test's ROS environment (a ROS tool such as `rosbag`).
+    pub fn command(&self, exe: &str) -> Command {
+        let mut cmd = Command::new(exe);
+        self.apply(&mut cmd);
+        cmd
+    }
+
     pub fn call(&self, method: &str, args: &[Value]) -> Result<Value, xmlrpc::Error> {
         let mut params = vec![Value::from(CALLER)];
         params.extend_from_slice(args);
