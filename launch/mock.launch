@@ -19,6 +19,13 @@
   <arg name="mock_cameras_config" default="$(find miro_rl)/config/mock_cameras.yaml"/>
   <arg name="face_dir" default="$(optenv MIRO_RL_TEST_IMAGES)" doc="folder the personas' face photos are named in"/>
   <arg name="gallery" default="$(optenv MIRO_RL_GALLERY)" doc="the face gallery; empty: DATA_DIR/gallery.yaml"/>
+  <!-- The args of suite.launch that robot.launch declares too (README), passed on by pass_all_args. -->
+  <arg name="run_learners" default="true" doc="false: run only the bridge (and the mock) here"/>
+  <arg name="run_bridge" default="true" doc="false: run only the learners (and the mock) here"/>
+  <arg name="run_hearing" default="true" doc="false: no hearing node"/>
+  <arg name="hearing_config" default="$(find miro_rl)/config/hearing.yaml"/>
+  <arg name="vision_config" default="$(find miro_rl)/config/vision.yaml"/>
+  <arg name="models" default="" doc="folder of dlib's face models; empty: MIRO_RL_MODELS, the install prefix, the cache"/>
 
   <group ns="$(arg robot)">
     <include file="$(find miro_rl)/launch/suite.launch" pass_all_args="true">

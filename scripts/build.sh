@@ -30,11 +30,15 @@ cp "$T/release/miro-rl" "$P/bin/miro-rl"
 cp package.xml "$P/share/miro_rl/"
 for d in launch config tests; do ln -s "$MIRO_RL_ROOT/$d" "$P/share/miro_rl/$d"; done
 # Message packages: the .msg files for rospack/rosmsg, Python classes for rostopic and tests.
+# Our miro2_msg (2 of MiRo-E's messages) goes into $P/fallback, which env.sh puts last on the
+# paths, or leaves off where the MDK's full miro2_msg is found: it never hides the MDK's.
+msg_prefix() { if [ "$1" = miro2_msg ]; then echo "$P/fallback"; else echo "$P"; fi; }
 for pkg in miro2_msg miro_rl_msgs; do
-  mkdir -p "$P/share/$pkg"
-  cp "msg/$pkg/package.xml" "$P/share/$pkg/"
-  ln -s "$MIRO_RL_ROOT/msg/$pkg/msg" "$P/share/$pkg/msg"
-  [ -d "msg/$pkg/srv" ] && ln -s "$MIRO_RL_ROOT/msg/$pkg/srv" "$P/share/$pkg/srv"
+  mp="$(msg_prefix $pkg)"
+  mkdir -p "$mp/share/$pkg"
+  cp "msg/$pkg/package.xml" "$mp/share/$pkg/"
+  ln -s "$MIRO_RL_ROOT/msg/$pkg/msg" "$mp/share/$pkg/msg"
+  [ -d "msg/$pkg/srv" ] && ln -s "$MIRO_RL_ROOT/msg/$pkg/srv" "$mp/share/$pkg/srv"
 done
 python=/usr/bin/python3
 genpy=""
@@ -49,7 +53,7 @@ share_of() { # the folder holding <pkg>/msg for a standard package
 inc=(-Imiro2_msg:msg/miro2_msg/msg -Imiro_rl_msgs:msg/miro_rl_msgs/msg)
 for s in std_msgs sensor_msgs geometry_msgs nav_msgs; do inc+=("-I$s:$(share_of $s)"); done
 for pkg in miro2_msg miro_rl_msgs; do
-  out="$P/lib/python3/dist-packages/$pkg"
+  out="$(msg_prefix $pkg)/lib/python3/dist-packages/$pkg"
   mkdir -p "$out/msg"
   $python "$genpy" -p "$pkg" "${inc[@]}" -o "$out/msg" msg/$pkg/msg/*.msg
   $python "$genpy" --initpy -p "$pkg" -o "$out/msg"

@@ -8,6 +8,11 @@ ROS_DEBS=(ros-core python3-rostest python3-rospy ros-std-msgs ros-sensor-msgs ro
   ros-std-srvs python3-std-msgs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-srvs
   python3-rosbag)
 EXTRA_DEBS=(fonts-dejavu-core libdlib-dev libopenblas-dev liblapack-dev)
+# Building in a catkin workspace (scripts/catkin-check.sh): catkin_make, message generation, the
+# standard messages' CMake configs, rosrun (part of a ROS distribution under /opt/ros already).
+CATKIN_DEBS=(catkin ros-message-generation libstd-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
+  libstd-srvs-dev rosbash)
+BUILD_DEBS=(cmake make g++)
 
 have_ros() {
   if compgen -G "/opt/ros/*/setup.bash" >/dev/null; then return 0; fi
@@ -17,7 +22,10 @@ have_ros() {
 
 missing=()
 if ! have_ros; then missing+=("${ROS_DEBS[@]}"); fi
-for p in "${EXTRA_DEBS[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if ! compgen -G "/opt/ros/*/setup.bash" >/dev/null; then
+  for p in "${CATKIN_DEBS[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+fi
+for p in "${EXTRA_DEBS[@]}" "${BUILD_DEBS[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
   echo "install-deps: apt-get install ${missing[*]}"
