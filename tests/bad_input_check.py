@@ -18,7 +18,7 @@ import rospy
 import rostest
 import yaml
 from miro2_msg.msg import BatteryState
-from miro_rl_msgs.msg import EnergyDecision, EnergyStatus, EngagementStatus, Person, TouchEvent
+from miro_rl_msgs.msg import BehaviourStatus, EnergyDecision, EnergyStatus, EngagementStatus, Person, TouchEvent
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray, String, UInt16, UInt32MultiArray
 
@@ -40,6 +40,8 @@ class BadInput(unittest.TestCase):
         cls.head = pub("/miro/sensors/touch_head", UInt16)
         cls.person = pub("person", Person)
         cls.touch_event = pub("touch", TouchEvent)
+        cls.behaviour = Latest("behaviour/status", BehaviourStatus)
+        cls.energy_decision = pub("energy/decision", EnergyDecision)
         assert wait_for(lambda: cls.energy.msg and cls.engagement.msg, 20), "no status from the learners"
 
     def send_voltage(self, v, n=10):
@@ -172,6 +174,33 @@ class BadInput(unittest.TestCase):
         time.sleep(0.5)
         self.assertEqual(parse_summary(summary.msg.data)["rejected_controls"], n, "good controls refused")
         report("rogue mock refused %d wrong-length control arrays" % (n - before))
+
+    def test_garbage_energy_decisions(self):
+        # The test plays the battery learner: go to dock pauses engagement and sends the bridge home.
+        self.energy_decision.publish(EnergyDecision(action=EnergyDecision.ACTION_GO_TO_DOCK))
+        self.assertTrue(wait_for(lambda: self.engagement.msg.paused, 5), "go_to_dock did not pause engagement")
+        docking = (BehaviourStatus.BEHAVIOUR_GO_TO_DOCK, BehaviourStatus.BEHAVIOUR_DOCKED)
+        self.assertTrue(wait_for(lambda: self.behaviour.msg and self.behaviour.msg.behaviour in docking, 5),
+                        "the bridge did not go to dock: %s" % self.behaviour.msg)
+        before = self.engagement.msg.rejected_inputs
+        garbage = ["", "resume", "PLAY", "Play", "play ", " play", "play\n", "playing", "sleep", "x" * 300]
+        for a in garbage:
+            self.energy_decision.publish(EnergyDecision(action=a))
+            time.sleep(0.05)
+        want = before + len(garbage)
+        self.assertTrue(wait_for(lambda: self.engagement.msg.rejected_inputs >= want, 5),
+                        "rejected_inputs %d, want %d" % (self.engagement.msg.rejected_inputs, want))
+        time.sleep(0.5)
+        self.assertTrue(self.engagement.msg.paused, "a garbage energy decision resumed engagement")
+        self.assertIn(self.behaviour.msg.behaviour, docking, "a garbage energy decision moved the bridge")
+        age = self.behaviour.msg.energy_decision_age
+        self.assertGreaterEqual(age, 0.5, "a garbage decision counted as a fresh one on the bridge (age %.2f s)" % age)
+        report("garbage energy decisions: %d refused, engagement still paused, bridge still %s"
+               % (self.engagement.msg.rejected_inputs - before, self.behaviour.msg.behaviour))
+        # A real play resumes both.
+        self.energy_decision.publish(EnergyDecision(action=EnergyDecision.ACTION_PLAY))
+        self.assertTrue(wait_for(lambda: not self.engagement.msg.paused, 5), "play did not resume engagement")
+        self.assertTrue(wait_for(lambda: self.behaviour.msg.behaviour not in docking, 5), self.behaviour.msg)
 
     def test_still_deciding(self):
         # The battery learner decides from good readings whatever came before: 4.3 V is level 1.

@@ -4,9 +4,15 @@
 //! on the percepts, is [`crate::controller`].
 
 use serde::{Deserialize, Serialize};
+use strum::{EnumIter, EnumString, IntoStaticStr};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+use miro_rl_core::vocab::Mode;
+
+/// What the robot is set to do. Its snake_case label is the `behaviour` of MotionState and
+/// BehaviourStatus (one of `miro_e::vocab`'s words).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumString, EnumIter)]
 #[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
 pub enum Behaviour {
     /// Nothing to do: stand still, LEDs off.
     Idle,
@@ -33,19 +39,21 @@ impl Behaviour {
     ];
 
     pub fn label(self) -> &'static str {
-        match self {
-            Behaviour::Idle => "idle",
-            Behaviour::Play => "play",
-            Behaviour::TrackBall => "track_ball",
-            Behaviour::RespondToSound => "respond_to_sound",
-            Behaviour::DetectFace => "detect_face",
-            Behaviour::GoToDock => "go_to_dock",
-            Behaviour::Docked => "docked",
-        }
+        self.into()
     }
 
     pub fn from_label(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|b| b.label() == s)
+        s.parse().ok()
+    }
+
+    /// The energy mode the battery learner is told (MotionState.energy_mode): charging only
+    /// when docked.
+    pub fn energy_mode(self) -> Mode {
+        if self == Behaviour::Docked {
+            Mode::Charging
+        } else {
+            Mode::Playing
+        }
     }
 
     /// The LED colour a behaviour shows (RGB), so a person (or the mock's scripted user) can see

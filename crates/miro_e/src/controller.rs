@@ -21,7 +21,7 @@ use std::collections::VecDeque;
 use miro_rl_core::config::{check_range, join, ConfigError, Validate};
 use miro_rl_core::engagement::MotionState;
 use serde::{Deserialize, Serialize};
-use strum::{EnumIter, IntoStaticStr};
+use strum::{EnumIter, EnumString, IntoStaticStr};
 
 use crate::behaviour::{Behaviour, Command, DockConfig, Pose};
 use crate::limits::{illum_word, COSMETIC_DEFAULT, JOINT_DEFAULT, JOINT_MAX, JOINT_MIN};
@@ -394,12 +394,14 @@ pub enum Input {
     Joints(JointReading),
     Cliff(CliffReading),
     Sonar(SonarReading),
+    /// One poll of the ROS master: whether it answered ([`crate::safety::Safety::master`]).
+    Master(bool),
     /// Nothing arrived; time passed.
     Tick,
 }
 
 /// What the robot is actually doing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumIter)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumString, EnumIter)]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum Activity {
@@ -439,7 +441,7 @@ impl Activity {
 }
 
 /// A behaviour did what it is for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumIter)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumString, EnumIter)]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum Success {
@@ -453,7 +455,7 @@ pub enum Success {
 }
 
 /// A behaviour could not do what it is for (it goes on trying).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumIter)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumString, EnumIter)]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum Failure {
@@ -673,6 +675,10 @@ impl Controller {
             }),
             Input::Cliff(c) => self.safety.cliff(c, now),
             Input::Sonar(s) => self.safety.sonar(s, now),
+            Input::Master(answered) => {
+                self.safety.master(answered, now);
+                Ok(())
+            }
             Input::Tick => Ok(()),
         };
         if let Err(e) = r {

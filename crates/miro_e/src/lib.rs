@@ -9,6 +9,7 @@
 //! - [`controller`]: the closed-loop behaviours (`handle` / `deadline` / `control`).
 //! - [`view`]: where the head cameras are and point; where the mock's person and ball lie in them.
 //! - [`room`]: the mock's table top, walls, ball and sound sources (cliff and sonar from [`sim`]).
+//! - [`vocab`]: every word that crosses a topic (the core's, re-exported, and the robot's).
 //! - [`sim`]: a tiny kinematic world that closes the controller's loop in tests and benches.
 
 pub mod behaviour;
@@ -20,4 +21,5 @@ pub mod safety;
 pub mod sim;
 pub mod touch;
 pub mod view;
+pub mod vocab;
 pub mod world;

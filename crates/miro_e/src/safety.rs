@@ -8,6 +8,10 @@
 //!   (as MiRo's demo does with 0.25 and 0.10 m). 0, +inf or beyond 1 m means nothing in range.
 //! - **Stale streams**: no cliff, sonar or odometry reading for `stale_after` seconds (or none
 //!   yet) stops the wheels entirely; [`SafetyEvent::Stale`] names the stream.
+//! - **No ROS master**: once told the master answers ([`Safety::master`]), a master that has not
+//!   answered for `master_timeout` seconds stops the wheels until it answers again (the robot's
+//!   connections may still carry our frames, but nothing of the suite can recover meanwhile).
+//!   Never told (a core without a master watch): no effect.
 //! - Every frame is clipped to the robot's limits (`crate::limits`), NaN becoming the default.
 //!
 //! Freshness is measured on the caller's clock (`now` when a reading was handed over), not on
@@ -15,7 +19,7 @@
 
 use miro_rl_core::config::{check_range, ConfigError, Validate};
 use serde::{Deserialize, Serialize};
-use strum::{EnumIter, IntoStaticStr};
+use strum::{EnumIter, EnumString, IntoStaticStr};
 
 use crate::behaviour::Command;
 use crate::limits::{clamp_cosmetic, clamp_joints, clip_velocity};
@@ -37,6 +41,8 @@ pub struct SafetyConfig {
     /// "nothing in range". MiRo's GUI shows 0 as "short"; the default (false) follows the
     /// reference notes' reading of 0 as nothing.
     pub zero_means_near: bool,
+    /// The wheels stop once the ROS master has not answered for this long, seconds. Default 1.5.
+    pub master_timeout: f64,
 }
 
 impl Default for SafetyConfig {
@@ -47,6 +53,7 @@ impl Default for SafetyConfig {
             sonar_stop: 0.10,
             stale_after: 0.5,
             zero_means_near: false,
+            master_timeout: 1.5,
         }
     }
 }
@@ -56,12 +63,13 @@ impl Validate for SafetyConfig {
         check_range(p, "cliff_threshold", self.cliff_threshold, 0.0, 1.0, true)?;
         check_range(p, "sonar_stop", self.sonar_stop, 0.0, 1.0, false)?;
         check_range(p, "sonar_slow", self.sonar_slow, self.sonar_stop, 1.0, true)?;
-        check_range(p, "stale_after", self.stale_after, 0.0, 10.0, true)
+        check_range(p, "stale_after", self.stale_after, 0.0, 10.0, true)?;
+        check_range(p, "master_timeout", self.master_timeout, 0.0, 60.0, true)
     }
 }
 
 /// The sensor streams the wheels depend on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumIter)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumString, EnumIter)]
 #[serde(rename_all = "snake_case")]
 #[strum(serialize_all = "snake_case")]
 pub enum Stream {
@@ -102,6 +110,12 @@ pub enum SafetyEvent {
         range: f64,
     },
     ObstacleCleared,
+    /// The ROS master has not answered for `age` seconds: wheels stopped.
+    MasterLost {
+        age: f64,
+    },
+    /// The master answers again.
+    MasterBack,
 }
 
 /// What safety allows at one instant.
@@ -135,6 +149,9 @@ pub struct Safety {
     reported_stale: [bool; 3],
     reported_cliff: bool,
     reported_obstacle: bool,
+    /// When the master last answered (caller's clock); `None`: no master watch.
+    master_seen: Option<f64>,
+    reported_master_lost: bool,
 }
 
 fn index(s: Stream) -> usize {
@@ -151,6 +168,8 @@ impl Safety {
             reported_stale: [false; 3],
             reported_cliff: false,
             reported_obstacle: false,
+            master_seen: None,
+            reported_master_lost: false,
         }
     }
 
@@ -176,6 +195,21 @@ impl Safety {
     /// An odometry reading (already checked by the caller) arrived at `now`.
     pub fn odometry(&mut self, now: f64) {
         self.arrived[index(Stream::Odometry)] = Some(now);
+    }
+
+    /// The result of one poll of the ROS master at `now`: `true` when it answered.
+    pub fn master(&mut self, answered: bool, now: f64) {
+        if answered {
+            self.master_seen = Some(now);
+        } else if self.master_seen.is_none() {
+            // Watched from now on: a master that never answers is lost after `master_timeout`.
+            self.master_seen = Some(now);
+        }
+    }
+
+    /// True when a watched master has not answered for `master_timeout`.
+    pub fn master_lost(&self, now: f64) -> bool {
+        self.master_seen.is_some_and(|t| now - t > self.cfg.master_timeout)
     }
 
     /// Seconds since the stream's last reading, `None` if it never sent one.
@@ -208,7 +242,7 @@ impl Safety {
 
     /// What may move now.
     pub fn gate(&self, now: f64) -> Gate {
-        let wheels = self.stale(now).next().is_none();
+        let wheels = self.stale(now).next().is_none() && !self.master_lost(now);
         let cliff = self.cliff_blocked();
         let obstacle = self.obstacle();
         let sonar_scale = match obstacle {
@@ -241,6 +275,14 @@ impl Safety {
                 _ => SafetyEvent::CliffCleared,
             });
         }
+        let lost = self.master_lost(now);
+        if lost != self.reported_master_lost {
+            self.reported_master_lost = lost;
+            out.push(match self.master_seen {
+                Some(t) if lost => SafetyEvent::MasterLost { age: now - t },
+                _ => SafetyEvent::MasterBack,
+            });
+        }
         let obstacle = self.obstacle().filter(|r| *r <= self.cfg.sonar_stop);
         if obstacle.is_some() != self.reported_obstacle {
             self.reported_obstacle = obstacle.is_some();
@@ -253,7 +295,8 @@ impl Safety {
 
     /// The next time a stream goes stale if nothing arrives.
     pub fn deadline(&self) -> Option<f64> {
-        self.arrived.iter().flatten().map(|t| t + self.cfg.stale_after).reduce(f64::min)
+        let master = self.master_seen.filter(|_| !self.reported_master_lost).map(|t| t + self.cfg.master_timeout);
+        self.arrived.iter().flatten().map(|t| t + self.cfg.stale_after).chain(master).reduce(f64::min)
     }
 
     /// The frame that may be sent: within the limits, wheels stopped when a stream is stale,
@@ -409,10 +452,43 @@ mod tests {
     }
 
     #[test]
+    fn a_master_that_stops_answering_stops_the_wheels_until_it_answers() {
+        let mut s = fed(0.0, 0.9, 0.0);
+        let mut out = Vec::new();
+        // Unwatched: no effect.
+        assert!(s.gate(0.2).wheels);
+        s.master(true, 0.0);
+        for i in 1..=4 {
+            let t = f64::from(i) * 0.5;
+            s.cliff(CliffReading { left: 0.9, right: 0.9, t }, t).unwrap();
+            s.sonar(SonarReading { range: 0.0, t }, t).unwrap();
+            s.odometry(t);
+            s.master(false, t);
+            s.update(t, &mut out);
+            assert_eq!(s.gate(t).wheels, t <= 1.5, "at {t}");
+        }
+        assert_eq!(out, vec![SafetyEvent::MasterLost { age: 2.0 }]);
+        assert_eq!(s.apply(frame(0.3, 1.0), 2.0), frame(0.0, 0.0));
+        assert_eq!(s.deadline(), Some(2.5));
+        out.clear();
+        s.master(true, 2.1);
+        s.update(2.1, &mut out);
+        assert_eq!(out, vec![SafetyEvent::MasterBack]);
+        assert!(s.gate(2.1).wheels);
+        // A watch whose first poll fails: lost after master_timeout.
+        let mut s = fed(0.0, 0.9, 0.0);
+        s.master(false, 0.0);
+        assert!(s.gate(0.1).wheels);
+        assert!(s.master_lost(1.6));
+    }
+
+    #[test]
     fn config_is_validated() {
         assert!(SafetyConfig::default().validate("safety").is_ok());
         let bad = SafetyConfig { sonar_slow: 0.05, ..Default::default() };
         assert_eq!(bad.validate("safety").unwrap_err().key, "safety.sonar_slow");
+        let bad = SafetyConfig { master_timeout: -1.0, ..Default::default() };
+        assert_eq!(bad.validate("safety").unwrap_err().key, "safety.master_timeout");
         let bad = SafetyConfig { stale_after: f64::NAN, ..Default::default() };
         assert_eq!(bad.validate("safety").unwrap_err().key, "safety.stale_after");
         let c: SafetyConfig = serde_yaml::from_str("stale_after: 0.3\n").unwrap();

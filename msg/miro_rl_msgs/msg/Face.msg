@@ -8,3 +8,9 @@ float32 threshold          # the distance under which a match is accepted
 float32 confidence         # 0..1 match confidence of `id` (0 for a guest or an unrecognised face)
 float32 bearing            # rad, camera frame, positive to the left (REP 103)
 float32 elevation          # rad, camera frame, positive up
+
+# Constants: the words of the string fields above, one definition each in miro_e::vocab /
+# miro_rl_core::vocab (checked both ways by miro_rl_nodes' vocab test). A string constant's
+# value is the rest of its line, so no comment follows one.
+# id: a face that matches no one enrolled
+string GUEST=_guest

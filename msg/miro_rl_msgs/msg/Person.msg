@@ -3,5 +3,7 @@
 # silence as gone.
 Header header
 string id                  # enrolled person id: ASCII letters, digits, '-', '_', '.'; or GUEST
-string GUEST=_guest        # a face that matches no one enrolled
+# GUEST: a face that matches no one enrolled (a string constant is the rest of its line: no comment
+# may follow it, so this one is above)
+string GUEST=_guest
 float32 confidence         # 0..1

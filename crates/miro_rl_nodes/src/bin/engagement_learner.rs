@@ -3,12 +3,25 @@
 //! pats; keeps one table per person. Everything it decides is
 //! `miro_rl_core::engagement::EngagementLearner`'s; this file is wiring. Between inputs it
 //! sleeps until the learner's `deadline()` (a step timing out, a person counting as gone), the
-//! next status report or the next save.
+//! next input due, the next status report or the next save.
+//!
+//! Time: the learner runs on ROS time (`/use_sim_time` honoured). Each input is handed to it at
+//! its header stamp (the arrival time when the stamp is 0), in stamp order across the three
+//! topics, once ROS time has passed the stamp by `~reorder_window` (default 0.3 s); a deadline
+//! is handed on as a tick at the deadline itself, in the same order. So what it decides depends
+//! only on the stamped inputs, not on which subscriber thread ran first, and a `rosbag play
+//! --clock` of a trial gives the same actions and tables. Saves run on the monotonic clock.
 //!
 //! Subscribes `person` (miro_rl_msgs/Person), `touch` (miro_rl_msgs/TouchEvent),
 //! `energy/decision` (EnergyDecision: go_to_dock pauses engagement, play resumes it).
 //! Publishes `engagement/action` (EngagementAction), `engagement/status` (EngagementStatus, latched).
 //! Services `~save`, `~reset` (std_srvs/Trigger), `~freeze` (std_srvs/SetBool).
+//!
+//! Input ages (`miro_rl_core::freshness`, on ROS time at arrival): `person` goes stale after the
+//! learner's `person_timeout` (no one in view: reported at info level, it is no fault),
+//! `motion_state` (subscribed for its age only) after `~motion_state_stale_after` s (default 2; a
+//! warning: the bridge is gone); the energy decision is latched and sent on change, so it only
+//! has an age. EngagementStatus carries the three ages and the `stale` list.
 
 use std::path::{Path, PathBuf};
 
@@ -18,30 +31,50 @@ use miro_rl_core::engagement::{
     self, validate_person_id, EngagementConfig, EngagementLearner, Event, Input, MotionState, PersonModel, GUEST,
 };
 use miro_rl_core::error::Chain;
+use miro_rl_core::freshness::{Change, Freshness, Thresholds};
 use miro_rl_core::table_file::TableKind;
+use miro_rl_core::vocab::{Feed, Mode, Vocab};
 use miro_rl_nodes::common::{self, param, set_bool, trigger, Clock, Every, Refusals, Shared, StartError, Topic};
 use miro_rl_nodes::msgs::{miro_rl_msgs, std_srvs};
+use miro_rl_nodes::reorder::Reorder;
 use miro_rl_store::{load_table, person_table_name, person_tables, save_table, StoreError};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use rosrust::{ros_info, ros_warn};
+use rosrust::{ros_info, ros_warn, ros_warn_throttle};
 
 struct Node {
     learner: EngagementLearner,
     rng: Xoshiro256PlusPlus,
-    clock: Clock,
+    /// Inputs waiting for ROS time to pass their stamp by the reorder window.
+    inbox: Reorder<Input>,
+    /// The learner's time: the stamp of the last input (or deadline) handed to it.
+    now: f64,
+    late_warned: u64,
     dir: PathBuf,
     seq: u64,
     refused: Refusals,
     out: Vec<Event>,
     action_pub: Topic<miro_rl_msgs::EngagementAction>,
     status_pub: Topic<miro_rl_msgs::EngagementStatus>,
+    /// The ages of the person stream, the energy decision and the motion state (ROS time).
+    fresh: Freshness<Feed>,
+    changes: Vec<Change<Feed>>,
 }
 
 impl Node {
-    /// Hands `input` to the learner now and publishes what it answers.
-    fn handle(&mut self, input: Input) {
-        let now = self.clock.now();
+    /// Hands `input` to the learner at time `t` (never before the last input's) and publishes
+    /// what it answers, stamped `t`.
+    fn handle_at(&mut self, input: Input, t: f64) {
+        let now = t.max(self.now);
+        self.now = now;
+        if matches!(input, Input::Pause | Input::Resume) && (input == Input::Pause) != self.learner.is_paused() {
+            let (says, now) = if input == Input::Pause {
+                (EnergyAction::GoToDock, "paused")
+            } else {
+                (EnergyAction::Play, "resumed")
+            };
+            ros_info!("energy level says {says}: engagement {now}");
+        }
         let mut out = std::mem::take(&mut self.out);
         out.clear();
         self.learner.handle(input, now, &mut self.rng, &mut out);
@@ -50,13 +83,13 @@ impl Node {
                 Event::ActionChosen { person, state, action, probabilities, temperature } => {
                     self.seq += 1;
                     self.action_pub.send(miro_rl_msgs::EngagementAction {
+                        header: common::header_at(now, ""),
                         seq: self.seq,
                         person: person.clone(),
                         state: state.label().into(),
                         action: action.label().into(),
                         probabilities: probabilities.to_vec(),
                         temperature: *temperature,
-                        ..Default::default()
                     });
                 }
                 Event::EpisodeStarted { person } => {
@@ -80,6 +113,48 @@ impl Node {
         self.out = out;
     }
 
+    /// Takes every input and deadline up to `watermark` (ROS seconds), in time order.
+    fn advance(&mut self, watermark: f64) {
+        loop {
+            let tick = self.learner.deadline().map(|d| d + TICK_AFTER).filter(|d| *d <= watermark);
+            let input = self.inbox.next_stamp().filter(|t| *t <= watermark);
+            match (tick, input) {
+                (Some(d), i) if i.map_or(true, |t| d < t) => {
+                    let before = self.learner.deadline();
+                    self.handle_at(Input::Tick, d);
+                    if self.learner.deadline() == before {
+                        break; // the learner did not act on it (cannot happen): do not spin
+                    }
+                }
+                (_, Some(_)) => {
+                    let (t, input) = self.inbox.pop().expect("an input is due");
+                    self.handle_at(input, t);
+                }
+                _ => break,
+            }
+        }
+        if self.inbox.late() > self.late_warned {
+            self.late_warned = self.inbox.late();
+            ros_warn_throttle!(
+                10.0,
+                "{} inputs so far arrived more than ~reorder_window ({} s) after their stamp: taken as they came",
+                self.late_warned,
+                self.inbox.window()
+            );
+        }
+    }
+
+    /// Takes every input left, in order, with the deadlines that fall between them (shutting down).
+    fn flush(&mut self) {
+        while let Some(t) = self.inbox.next_stamp() {
+            self.advance(t);
+        }
+    }
+
+    fn queue(&mut self, t: f64, rank: u8, input: Input) {
+        self.inbox.push(t, rank, input);
+    }
+
     fn on_person(&mut self, m: miro_rl_msgs::Person) {
         // `_guest` is the recogniser's word for a face that matches no one enrolled.
         let valid = if m.id == GUEST { Ok(()) } else { validate_person_id(&m.id) };
@@ -88,28 +163,74 @@ impl Node {
         } else if !(m.confidence.is_finite() && (0.0..=1.0).contains(&m.confidence)) {
             self.refused.refuse(format_args!("person {}: confidence {} is outside [0, 1]", m.id, m.confidence));
         } else {
-            self.handle(Input::PersonSeen(m.id));
+            self.seen(Feed::Person);
+            let t = common::input_time(m.header.stamp, "person message");
+            self.queue(t, RANK_PERSON, Input::PersonSeen(m.id));
         }
     }
 
-    fn on_touch(&mut self, kind: &str) {
-        match kind.parse::<TouchEvent>() {
-            Ok(e) => self.handle(e.into()),
-            Err(_) => self.refused.refuse(format_args!("touch event of unknown kind {kind:?}")),
+    fn on_touch(&mut self, m: &miro_rl_msgs::TouchEvent) {
+        let kind = &m.kind;
+        match TouchEvent::parse_text(kind) {
+            Ok(e) => self.queue(common::input_time(m.header.stamp, "touch event"), RANK_TOUCH, e.into()),
+            Err(e) => self.refused.refuse(format_args!("touch event: {e}")),
         }
     }
 
-    fn on_energy(&mut self, action: &str) {
-        let input = match action.parse::<EnergyAction>() {
-            Ok(EnergyAction::GoToDock) => Input::Pause,
-            Ok(EnergyAction::Play) => Input::Resume,
-            Err(_) => return self.refused.refuse(format_args!("energy decision {action:?}")),
+    fn on_energy(&mut self, m: &miro_rl_msgs::EnergyDecision) {
+        let action = &m.action;
+        // Only a known action pauses or resumes: anything else is refused, counted and warned about.
+        let input = match EnergyAction::parse_text(action) {
+            Ok(a) => Input::from(a),
+            Err(e) => return self.refused.refuse(format_args!("energy decision: {e}")),
         };
-        if (input == Input::Pause) != self.learner.is_paused() {
-            let now = if input == Input::Pause { "paused" } else { "resumed" };
-            ros_info!("energy level says {action}: engagement {now}");
+        self.seen(Feed::EnergyDecision);
+        self.queue(common::input_time(m.header.stamp, "energy decision"), RANK_ENERGY, input);
+    }
+
+    /// The bridge's motion state: only its age matters here (the learner's state is its own).
+    fn on_motion(&mut self, m: &miro_rl_msgs::MotionState) {
+        let valid = MotionState::parse_text(&m.engagement_state).and(Mode::parse_text(&m.energy_mode).map(|_| ()));
+        match valid {
+            Ok(_) => self.seen(Feed::MotionState),
+            Err(e) => self.refused.refuse(format_args!("motion state: {e}")),
         }
-        self.handle(input);
+    }
+
+    /// A valid message of `feed` arrived now.
+    fn seen(&mut self, feed: Feed) {
+        self.fresh.seen(feed, common::ros_now(), &mut self.changes);
+        self.on_changes();
+    }
+
+    /// Inputs that went stale by `now` (ROS seconds).
+    fn check_inputs(&mut self, now: f64) {
+        self.fresh.update(now, &mut self.changes);
+        self.on_changes();
+    }
+
+    fn on_changes(&mut self) {
+        let changes = std::mem::take(&mut self.changes);
+        for c in &changes {
+            match *c {
+                Change::WentStale { input: Feed::Person, age } => {
+                    let age = age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"));
+                    ros_info!("no person seen {age}");
+                }
+                Change::WentStale { input, age } => {
+                    let age = age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"));
+                    ros_warn!("no valid {} {age}: stale", input.label());
+                }
+                Change::Recovered { input, gap } => {
+                    ros_info!("{} back after {gap:.1} s", input.label());
+                }
+            }
+        }
+        if !changes.is_empty() {
+            self.publish_status();
+        }
+        self.changes = changes;
+        self.changes.clear();
     }
 
     fn save(&self) -> Result<String, StoreError> {
@@ -136,6 +257,7 @@ impl Node {
     }
 
     fn publish_status(&self) {
+        let now = common::ros_now();
         let l = &self.learner;
         let episode = l.episode();
         let model = l.last_person().and_then(|p| l.model(p));
@@ -148,6 +270,7 @@ impl Node {
             }
         }
         self.status_pub.send(miro_rl_msgs::EngagementStatus {
+            header: common::header_now(""),
             person: episode.map(|e| e.person.clone()).unwrap_or_default(),
             state: episode.map_or(MotionState::Inactive, |e| e.state).label().into(),
             action: episode.and_then(|e| e.current_action()).map(|a| a.label().to_string()).unwrap_or_default(),
@@ -161,7 +284,10 @@ impl Node {
             probabilities,
             persons: l.models().map(|(id, _)| id.clone()).collect(),
             rejected_inputs: self.refused.count(),
-            ..Default::default()
+            person_age: self.fresh.age_or_inf(Feed::Person, now) as f32,
+            energy_decision_age: self.fresh.age_or_inf(Feed::EnergyDecision, now) as f32,
+            motion_state_age: self.fresh.age_or_inf(Feed::MotionState, now) as f32,
+            stale: self.fresh.stale_labels(),
         });
     }
 }
@@ -200,19 +326,34 @@ fn start() -> Result<(), StartError> {
     let seed = common::seed()?;
     let save_period: f64 = param("~save_period", 60.0)?;
     let status_rate: f64 = param("~status_rate", 1.0)?;
+    let window: f64 = param("~reorder_window", 0.3)?;
+    if !(0.0..=5.0).contains(&window) {
+        let problem = format!("{window} is outside [0, 5] seconds");
+        return Err(common::NodeError::BadParam { name: common::resolved("~reorder_window"), problem }.into());
+    }
+    let thresholds = Thresholds(vec![
+        (Feed::Person, Some(cfg.person_timeout)),
+        (Feed::EnergyDecision, None),
+        (Feed::MotionState, Some(param("~motion_state_stale_after", 2.0)?)),
+    ]);
+    common::check_params(&thresholds)?;
     let mut learner = EngagementLearner::new(cfg);
     load_models(&mut learner, &dir)?;
     let clock = Clock::start();
     let node = Shared::new(Node {
         learner,
         rng: Xoshiro256PlusPlus::seed_from_u64(seed),
-        clock,
+        inbox: Reorder::new(window),
+        now: f64::NEG_INFINITY,
+        late_warned: 0,
         dir,
         seq: 0,
         refused: Refusals::default(),
         out: Vec::new(),
         action_pub: Topic::new("engagement/action", 10)?,
         status_pub: Topic::latched("engagement/status")?,
+        fresh: Freshness::new(common::ros_now(), &thresholds)?,
+        changes: Vec::new(),
     });
     {
         let n = node.lock();
@@ -227,12 +368,17 @@ fn start() -> Result<(), StartError> {
     })?;
     let (n, w) = (node.clone(), node.clone());
     let _touch = rosrust::subscribe("touch", 50, move |m: miro_rl_msgs::TouchEvent| {
-        n.lock().on_touch(&m.kind);
+        n.lock().on_touch(&m);
         w.wake();
     })?;
     let (n, w) = (node.clone(), node.clone());
     let _energy = rosrust::subscribe("energy/decision", 10, move |m: miro_rl_msgs::EnergyDecision| {
-        n.lock().on_energy(&m.action);
+        n.lock().on_energy(&m);
+        w.wake();
+    })?;
+    let (n, w) = (node.clone(), node.clone());
+    let _motion = rosrust::subscribe("motion_state", 10, move |m: miro_rl_msgs::MotionState| {
+        n.lock().on_motion(&m);
         w.wake();
     })?;
     let n = node.clone();
@@ -255,26 +401,32 @@ fn start() -> Result<(), StartError> {
     let mut status = Every::new(1.0 / status_rate.clamp(0.1, 50.0));
     let mut n = node.lock();
     while rosrust::is_ok() {
-        let now = clock.now();
-        if n.learner.deadline().is_some_and(|d| now > d) {
-            n.handle(Input::Tick);
-        }
+        let now = common::ros_now();
+        n.advance(now - window);
+        n.check_inputs(now);
         if status.due(now) {
             n.publish_status();
         }
-        if saves.due(now) {
+        if saves.due(clock.now()) {
             if let Err(e) = n.save() {
                 ros_warn!("periodic save failed: {}", Chain(&e));
             }
         }
-        // Sleep until the first of: the learner's deadline (just past it), the next status, the
-        // next save; a callback or shutdown wakes it sooner.
-        let wake = [n.learner.deadline().map(|d| d + 1e-3), status.next(), saves.next()]
-            .into_iter()
-            .flatten()
-            .min_by(f64::total_cmp);
-        n = node.wait(n, wake.map(|t| clock.instant(t)));
+        // Sleep until the first of (ROS time): the learner's deadline (just past it) or the next
+        // input due, each plus the window, the next status; or the next save (monotonic); a
+        // callback or shutdown wakes it sooner.
+        let due = [
+            n.learner.deadline().map(|d| d + TICK_AFTER + window),
+            n.inbox.next_due(),
+            status.next(),
+            n.fresh.deadline(),
+        ]
+        .into_iter()
+        .flatten()
+        .min_by(f64::total_cmp);
+        n = node.wait_until(n, due, saves.next().map(|t| clock.instant(t)));
     }
+    n.flush();
     match n.save() {
         Ok(m) => {
             ros_info!("shutting down: {m}");
@@ -285,6 +437,13 @@ fn start() -> Result<(), StartError> {
     }
     Ok(())
 }
+
+/// How long after a deadline the learner is ticked (its deadlines are strict: `now > deadline`).
+const TICK_AFTER: f64 = 1e-3;
+/// Tie-break between inputs stamped alike: the energy level first, then persons, then touch.
+const RANK_ENERGY: u8 = 0;
+const RANK_PERSON: u8 = 1;
+const RANK_TOUCH: u8 = 2;
 
 fn main() {
     common::run("engagement_learner", start);

@@ -13,7 +13,9 @@
 //! (BehaviourStatus: on every activity, outcome and safety change, and at `~status_rate`), and
 //! `/<robot>/control/{cmd_vel, kinematic_joints, cosmetic_joints, illum}` at `~control_rate`.
 //!
-//! Params: `~control_rate`, `~motion_rate`, `~status_rate`, `~action_timeout`, `~touch/...`,
+//! Params: `~control_rate`, `~motion_rate`, `~status_rate`, `~action_timeout`, `~master_period`
+//! (s between polls of the ROS master; the wheels stop after `~controller/safety/master_timeout`
+//! without an answer; 0: no watch), `~touch/...`,
 //! `~dock/...` (config/dock.yaml, shared with the mock) and `~controller/...` (every key of
 //! `miro_e::controller::ControllerConfig` but `dock`; config/bridge.yaml).
 
@@ -25,10 +27,11 @@ use miro_e::percept::{
 };
 use miro_e::safety::SafetyEvent;
 use miro_e::touch::{TouchConfig, TouchDecoder, TouchEvent, UndefinedBits};
-use miro_rl_core::energy::EnergyAction;
-use miro_rl_core::engagement::EngageAction;
+use miro_e::vocab::{EnergyAction, EngageAction, Feed, SafetyStale, StatusEvent, Vocab};
+use miro_rl_core::freshness::{Freshness, Thresholds};
 use miro_rl_nodes::common::{self, param, Clock, Refusals, Shared, StartError, Topic};
 use miro_rl_nodes::msgs::{geometry_msgs, miro2_msg, miro_rl_msgs, nav_msgs, sensor_msgs, std_msgs};
+use miro_rl_nodes::supervise::xmlrpc;
 use rosrust::{ros_info, ros_warn};
 
 /// What `behaviour/status` reports besides the controller's state.
@@ -53,6 +56,8 @@ struct Bridge {
     /// The motion state changed since it was last published.
     motion_changed: bool,
     refused: Refusals,
+    /// The ages of the decisions acted on and of the percepts (the node's clock; ages only).
+    fresh: Freshness<Feed>,
     voltage_pub: Topic<std_msgs::Float32>,
     touch_pub: Topic<miro_rl_msgs::TouchEvent>,
     motion_pub: Topic<miro_rl_msgs::MotionState>,
@@ -86,6 +91,7 @@ impl Control {
         twist.twist.angular.z = c.angular;
         self.cmd_vel.send(twist);
         self.joints.send(sensor_msgs::JointState {
+            header: common::header_now(""),
             name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
             position: c.joints.to_vec(),
             ..Default::default()
@@ -108,22 +114,12 @@ fn stamp_of(h: &std_msgs::Header) -> f64 {
     }
 }
 
-fn safety_label(e: &SafetyEvent) -> String {
-    match e {
-        SafetyEvent::Stale { stream, .. } => format!("stale_{}", stream.label()),
-        SafetyEvent::Recovered { stream } => format!("recovered_{}", stream.label()),
-        SafetyEvent::Cliff { .. } => "cliff".into(),
-        SafetyEvent::CliffCleared => "cliff_cleared".into(),
-        SafetyEvent::Obstacle { .. } => "obstacle".into(),
-        SafetyEvent::ObstacleCleared => "obstacle_cleared".into(),
-    }
-}
-
 impl Bridge {
     fn publish_touch(&mut self, r: Result<Option<TouchEvent>, UndefinedBits>) {
         match r {
             Ok(Some(e)) => {
-                self.touch_pub.send(miro_rl_msgs::TouchEvent { kind: e.label().into(), ..Default::default() })
+                // Stamped when decoded: MiRo-E's touch messages (std_msgs/UInt16) carry no stamp.
+                self.touch_pub.send(miro_rl_msgs::TouchEvent { header: common::header_now(""), kind: e.label().into() })
             }
             Ok(None) => {}
             Err(e) => self.refused.refuse(format_args!("touch reading: {e}")),
@@ -155,18 +151,21 @@ impl Bridge {
             let kind = match e {
                 Event::Activity { .. } => {
                     self.motion_changed = true;
-                    "activity"
+                    StatusEvent::Activity
                 }
                 Event::Outcome(o) => {
                     ros_info!("{}: {}", o.behaviour.label(), o.label());
                     self.report.last_outcome = o.label().into();
                     self.report.last_success = o.is_success();
-                    "outcome"
+                    StatusEvent::Outcome
                 }
                 Event::Safety(s) => {
-                    let label = safety_label(&s);
+                    let label = s.label();
                     match s {
-                        SafetyEvent::Recovered { .. } | SafetyEvent::CliffCleared | SafetyEvent::ObstacleCleared => {
+                        SafetyEvent::Recovered { .. }
+                        | SafetyEvent::CliffCleared
+                        | SafetyEvent::ObstacleCleared
+                        | SafetyEvent::MasterBack => {
                             ros_info!("safety: {label}");
                         }
                         SafetyEvent::Stale { stream, age } => {
@@ -179,9 +178,12 @@ impl Bridge {
                         SafetyEvent::Obstacle { range } => {
                             ros_warn!("safety: something {range:.2} m ahead: no forward motion");
                         }
+                        SafetyEvent::MasterLost { age } => {
+                            ros_warn!("safety: the ROS master has not answered for {age:.1} s: wheels stopped");
+                        }
                     }
-                    self.report.safety_event = label;
-                    "safety"
+                    self.report.safety_event = label.into();
+                    StatusEvent::Safety
                 }
                 Event::Rejected(e) => {
                     self.report.rejected += 1;
@@ -193,7 +195,7 @@ impl Bridge {
         }
     }
 
-    fn publish_status(&self, event: &str, now: f64) {
+    fn publish_status(&self, event: StatusEvent, now: f64) {
         let gate = self.ctl.safety().gate(now);
         let stop = self.ctl.safety().config().sonar_stop;
         self.status_pub.send(miro_rl_msgs::BehaviourStatus {
@@ -201,7 +203,7 @@ impl Bridge {
             behaviour: self.ctl.behaviour().label().into(),
             activity: self.ctl.activity().label().into(),
             motion_state: self.ctl.motion().label().into(),
-            event: event.into(),
+            event: event.label().into(),
             last_outcome: self.report.last_outcome.clone(),
             last_success: self.report.last_success,
             safety_event: self.report.safety_event.clone(),
@@ -209,8 +211,20 @@ impl Bridge {
             cliff: gate.cliff,
             obstacle: gate.obstacle.is_some_and(|r| r <= stop),
             sonar_range: gate.obstacle.map_or(f32::INFINITY, |r| r as f32),
-            stale: self.ctl.safety().stale(now).map(|s| s.label().to_string()).collect(),
+            stale: self
+                .ctl
+                .safety()
+                .stale(now)
+                .map(SafetyStale::from)
+                .chain(self.ctl.safety().master_lost(now).then_some(SafetyStale::Master))
+                .map(|s| s.label().to_string())
+                .collect(),
             rejected: self.report.rejected,
+            energy_decision_age: self.fresh.age_or_inf(Feed::EnergyDecision, now) as f32,
+            engagement_action_age: self.fresh.age_or_inf(Feed::EngagementAction, now) as f32,
+            faces_age: self.fresh.age_or_inf(Feed::Faces, now) as f32,
+            ball_age: self.fresh.age_or_inf(Feed::Ball, now) as f32,
+            sound_age: self.fresh.age_or_inf(Feed::Sound, now) as f32,
         });
     }
 
@@ -250,29 +264,36 @@ impl Bridge {
     }
 
     fn on_ball(&mut self, m: &miro_rl_msgs::Ball) {
+        let Some(camera) = self.camera("ball", &m.camera) else { return };
         if !m.seen {
+            self.seen(Feed::Ball);
             return;
         }
-        let Some(camera) = self.camera("ball", &m.camera) else { return };
         let range = f64::from(m.range);
-        self.feed(Input::Ball(BallPercept {
+        let ball = BallPercept {
             camera,
             bearing: m.bearing.into(),
             elevation: m.elevation.into(),
             range_m: (range.is_finite() && range > 0.0).then_some(range),
             t: stamp_of(&m.header),
-        }));
+        };
+        if ball.check().is_ok() {
+            self.seen(Feed::Ball);
+        }
+        self.feed(Input::Ball(ball));
     }
 
     fn on_faces(&mut self, m: &miro_rl_msgs::Faces) {
+        let Some(camera) = self.camera("faces", &m.camera) else { return };
         if m.faces.is_empty() {
+            self.seen(Feed::Faces);
             return;
         }
-        let Some(camera) = self.camera("faces", &m.camera) else { return };
         if m.width == 0 {
             self.refused.refuse("faces with a frame width of 0");
             return;
         }
+        self.seen(Feed::Faces);
         let t = stamp_of(&m.header);
         for f in &m.faces {
             let id = if f.id.is_empty() { format!("track{}", f.track) } else { f.id.clone() };
@@ -288,31 +309,38 @@ impl Bridge {
     }
 
     fn on_sound(&mut self, m: &miro_rl_msgs::Sound) {
-        self.feed(Input::Sound(SoundPercept {
-            azimuth: m.azimuth.into(),
-            confidence: m.confidence.into(),
-            t: stamp_of(&m.header),
-        }));
+        let sound = SoundPercept { azimuth: m.azimuth.into(), confidence: m.confidence.into(), t: stamp_of(&m.header) };
+        if sound.check().is_ok() {
+            self.seen(Feed::Sound);
+        }
+        self.feed(Input::Sound(sound));
+    }
+
+    /// A valid message of `feed` arrived now (its age on BehaviourStatus).
+    fn seen(&mut self, feed: Feed) {
+        self.fresh.seen(feed, self.clock.now(), &mut Vec::new());
     }
 
     fn on_decision(&mut self, action: &str) {
-        match action.parse::<EnergyAction>() {
+        match EnergyAction::parse_text(action) {
             Ok(a) => {
+                self.seen(Feed::EnergyDecision);
                 self.go_to_dock = a == EnergyAction::GoToDock;
                 self.frame(self.clock.now(), false);
             }
-            Err(_) => self.refused.refuse(format_args!("energy decision {action:?}")),
+            Err(e) => self.refused.refuse(format_args!("energy decision: {e}")),
         }
     }
 
     fn on_action(&mut self, m: &miro_rl_msgs::EngagementAction) {
-        match m.action.parse::<EngageAction>() {
+        match EngageAction::parse_text(&m.action) {
             Ok(a) => {
+                self.seen(Feed::EngagementAction);
                 let now = self.clock.now();
                 self.action = Some((m.seq, a, now));
                 self.frame(now, false);
             }
-            Err(_) => self.refused.refuse(format_args!("engagement action {:?}", m.action)),
+            Err(e) => self.refused.refuse(format_args!("engagement action: {e}")),
         }
     }
 
@@ -323,7 +351,7 @@ impl Bridge {
         self.publish_touch(Ok(ended));
         self.frame(now, report);
         if status {
-            self.publish_status("status", now);
+            self.publish_status(StatusEvent::Status, now);
         }
     }
 
@@ -371,7 +399,7 @@ impl Bridge {
         miro_rl_msgs::MotionState {
             header: std_msgs::Header { stamp: rosrust::now(), ..Default::default() },
             behaviour: behaviour.label().into(),
-            energy_mode: if behaviour == Behaviour::Docked { "charging" } else { "playing" }.into(),
+            energy_mode: behaviour.energy_mode().label().into(),
             engagement_state: self.ctl.motion().label().into(),
             action_seq: match self.action {
                 Some((seq, _, _)) if is_engagement(behaviour) => seq,
@@ -380,6 +408,33 @@ impl Bridge {
             at_dock: self.ctl.at_dock(),
         }
     }
+}
+
+/// Polls the ROS master every `period` seconds (0: never) and hands each answer or silence to
+/// the controller, whose safety stops the wheels while the master is gone (`master_timeout`).
+/// ROS 1 is peer to peer: without a master our frames may still reach the robot, but nothing
+/// of the suite can re-register until it is back, so the robot should not drive meanwhile.
+fn watch_master(bridge: &Shared<Bridge>, period: f64) {
+    if period.is_nan() || period <= 0.0 {
+        return;
+    }
+    let (b, master) = (bridge.clone(), rosrust::api::resolve::master());
+    let caller = rosrust::name();
+    let period = std::time::Duration::from_secs_f64(period.min(10.0));
+    std::thread::spawn(move || {
+        while rosrust::is_ok() {
+            let answered = xmlrpc::ros_call(&master, "getPid", &[caller.as_str().into()], period).is_ok();
+            b.lock().feed(Input::Master(answered));
+            std::thread::sleep(period);
+        }
+    });
+}
+
+/// What the bridge keeps the age of (none of them stops anything: the sensor streams' staleness
+/// is `Safety`'s).
+fn ages_only() -> Thresholds<Feed> {
+    let feeds = [Feed::EnergyDecision, Feed::EngagementAction, Feed::Faces, Feed::Ball, Feed::Sound];
+    Thresholds(feeds.into_iter().map(|f| (f, None)).collect())
 }
 
 fn is_engagement(b: Behaviour) -> bool {
@@ -418,6 +473,7 @@ fn start() -> Result<(), StartError> {
         report: Report::default(),
         motion_changed: false,
         refused: Refusals::default(),
+        fresh: Freshness::new(0.0, &ages_only())?,
         voltage_pub: Topic::new("battery_voltage", 10)?,
         touch_pub: Topic::new("touch", 50)?,
         motion_pub: Topic::new("motion_state", 10)?,
@@ -456,6 +512,7 @@ fn start() -> Result<(), StartError> {
     let b = bridge.clone();
     let _action =
         rosrust::subscribe("engagement/action", 10, move |m: miro_rl_msgs::EngagementAction| b.lock().on_action(&m))?;
+    watch_master(&bridge, param("~master_period", 0.5)?);
     ros_info!("bridging /{robot}: closed-loop control at {control_rate} Hz");
 
     let rate = rosrust::rate(control_rate.clamp(1.0, 100.0));
@@ -468,7 +525,9 @@ fn start() -> Result<(), StartError> {
         bridge.lock().tick(tick % motion_every == 0, tick % status_every == 0);
     }
     // Leave the robot standing still.
-    bridge.lock().control.cmd_vel.send(geometry_msgs::TwistStamped::default());
+    let mut stop = geometry_msgs::TwistStamped::default();
+    stop.header.stamp = rosrust::now();
+    bridge.lock().control.cmd_vel.send(stop);
     Ok(())
 }
 

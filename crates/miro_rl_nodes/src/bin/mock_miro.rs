@@ -18,8 +18,13 @@
 //! the users watch), and for tests `mock/teleport` (geometry_msgs/Pose2D: puts the body there,
 //! stopped, and starts the closest-approach figures afresh), `mock/set_ball`
 //! (std_msgs/Float32MultiArray `[x, y]`, or `[]` to take the ball away) and `mock/pause`
-//! (std_msgs/String: the sensor streams to hold back, comma-separated `cliff`, `sonar`, `odom`;
-//! empty resumes all).
+//! (std_msgs/String: the sensor streams to hold back, comma-separated `cliff`, `sonar`, `odom`,
+//! `battery` (sensors/battery; the sensors_package still carries it); empty resumes all). It
+//! publishes `mock/ball` (std_msgs/Float32MultiArray `[x, y]`, `[]` for none, latched, on every
+//! change) for mock_cameras, which draws the ball there.
+//!
+//! The microphones also hear the robot's own motors (`~motor_noise`, `miro_hearing::MotorNoise`):
+//! a noise from inside the body whose level follows the body's speeds and the head joints' speed.
 
 use std::path::Path;
 use std::time::Instant;
@@ -29,7 +34,7 @@ use miro_e::limits::{clamp_joints, COSMETIC_LEN, ILLUM_LEN, JOINT_DEFAULT};
 use miro_e::room::{Room, RoomConfig, SoundKind, SoundSource};
 use miro_e::sim::Mover;
 use miro_e::world::{BatteryModel, Body, Touches, UserSchedule, Users};
-use miro_hearing::{RobotPose, Source, Synth, SynthConfig, BLOCK_SECONDS};
+use miro_hearing::{Motion, MotorNoise, RobotPose, Source, Synth, SynthConfig, BLOCK_SECONDS};
 use miro_rl_core::persona::Persona;
 use miro_rl_nodes::common::{self, param, Clock, Refusals, Shared, StartError, Topic};
 use miro_rl_nodes::msgs::{geometry_msgs, miro2_msg, miro_rl_msgs, nav_msgs, sensor_msgs, std_msgs};
@@ -58,6 +63,7 @@ struct Paused {
     cliff: bool,
     sonar: bool,
     odom: bool,
+    battery: bool,
 }
 
 impl Paused {
@@ -68,7 +74,8 @@ impl Paused {
                 "cliff" => p.cliff = true,
                 "sonar" => p.sonar = true,
                 "odom" => p.odom = true,
-                _ => return Err(format!("mock/pause: unknown stream {w:?} (cliff, sonar, odom)")),
+                "battery" => p.battery = true,
+                _ => return Err(format!("mock/pause: unknown stream {w:?} (cliff, sonar, odom, battery)")),
             }
         }
         Ok(p)
@@ -161,8 +168,15 @@ fn sound(s: &SoundSource, start: f64, seed: u64) -> Source {
 /// The microphones: 40 blocks a second of what MiRo-E's four microphones would hear at the
 /// body's pose and head yaw (background noise plus the world's sound sources), on the synth's
 /// own clock from the mock's start.
-fn mics_loop(mock: Shared<Mock>, cfg: RoomConfig, seed: u64, topic: Topic<std_msgs::Int16MultiArray>) {
-    let mut synth = Synth::new(SynthConfig { noise_rms: cfg.noise_rms, ..SynthConfig::default() }, seed);
+fn mics_loop(
+    mock: Shared<Mock>,
+    cfg: RoomConfig,
+    motors: MotorNoise,
+    seed: u64,
+    topic: Topic<std_msgs::Int16MultiArray>,
+) {
+    let mut synth = Synth::new(SynthConfig { noise_rms: cfg.noise_rms, motors, ..SynthConfig::default() }, seed);
+    let mut last_joints: Option<[f64; 4]> = None;
     let mut live: Vec<(f64, Source)> = Vec::new();
     let mut made = 0u64;
     let started = Instant::now();
@@ -192,11 +206,21 @@ fn mics_loop(mock: Shared<Mock>, cfg: RoomConfig, seed: u64, topic: Topic<std_ms
                 }
             }
             live.retain(|(end, _)| *end > t0);
-            let pose = {
+            let (pose, linear, angular, joints) = {
                 let m = mock.lock();
                 let p = m.body.pose;
-                RobotPose { x: p.x, y: p.y, theta: p.theta, head_yaw: m.joints[2] }
+                (
+                    RobotPose { x: p.x, y: p.y, theta: p.theta, head_yaw: m.joints[2] },
+                    m.body.linear,
+                    m.body.angular,
+                    m.joints,
+                )
             };
+            // The fastest of lift, yaw and pitch since the last block.
+            let joint_speed = last_joints
+                .map_or(0.0, |q| (1..4).map(|i| (joints[i] - q[i]).abs()).fold(0.0, f64::max) / BLOCK_SECONDS);
+            last_joints = Some(joints);
+            synth.set_motion(Motion { linear, angular, joints: joint_speed });
             let sources: Vec<Source> = live.iter().map(|(_, s)| s.clone()).collect();
             let block = synth.block(&sources, &pose);
             topic.send(std_msgs::Int16MultiArray { layout: layout.clone(), data: block.to_vec() });
@@ -220,6 +244,10 @@ fn start() -> Result<(), StartError> {
     let publish_ball: bool = param("~publish_ball", false)?;
     let ball_rate: f64 = param("~ball_rate", 15.0)?;
     let mics: bool = param("~mics", true)?;
+    let motor_noise: MotorNoise = param("~motor_noise", MotorNoise::default())?;
+    motor_noise
+        .check("motor_noise")
+        .map_err(|problem| common::NodeError::BadParam { name: common::resolved("~motor_noise"), problem })?;
     let personas = load_personas(&persona_files)?;
     ros_info!(
         "mock MiRo-E /{robot}: sensors at {rate_hz} Hz, battery x{} real time, users: {}",
@@ -242,10 +270,12 @@ fn start() -> Result<(), StartError> {
     let mut shown: Option<Option<String>> = None;
     let summary_pub = Topic::<std_msgs::String>::latched("mock/summary")?;
     let ball_pub = Topic::<miro_rl_msgs::Ball>::new("ball", 10)?;
+    let world_ball_pub = Topic::<std_msgs::Float32MultiArray>::latched("mock/ball")?;
+    let mut ball_shown: Option<Option<[f32; 2]>> = None;
     if mics {
         let topic = Topic::<std_msgs::Int16MultiArray>::new(&format!("/{robot}/sensors/mics"), 40)?;
         let (m, w) = (mock.clone(), world.clone());
-        std::thread::spawn(move || mics_loop(m, w, seed, topic));
+        std::thread::spawn(move || mics_loop(m, w, motor_noise, seed, topic));
     }
     let m = mock.clone();
     let _teleport = rosrust::subscribe("mock/teleport", 5, move |p: geometry_msgs::Pose2D| {
@@ -359,6 +389,7 @@ fn start() -> Result<(), StartError> {
         let voltage = body.voltage(rng);
         let charging = body.at_dock() && body.plugged && body.linear == 0.0 && body.angular == 0.0 && body.charge < 1.0;
         let battery = miro2_msg::BatteryState {
+            header: header(""),
             voltage: voltage as f32,
             percentage: body.charge as f32,
             power_supply_status: if charging {
@@ -389,6 +420,7 @@ fn start() -> Result<(), StartError> {
             flags |= FLAG_LOW_BATTERY;
         }
         let package = miro2_msg::sensors_package {
+            header: header(""),
             battery: battery.clone(),
             touch_head: std_msgs::UInt16 { data: touches.head },
             touch_body: std_msgs::UInt16 { data: touches.body },
@@ -398,10 +430,13 @@ fn start() -> Result<(), StartError> {
             ..Default::default()
         };
         let present = m.users.present().map(str::to_string);
+        let world_ball = m.room.ball().map(|b| [b.x as f32, b.y as f32]);
         let summary_due = tick % (rate_hz as u64).max(1) == 0;
         let text = summary_due.then(|| summary(&m));
         drop(m);
-        sensors.battery.send(battery);
+        if !paused.battery {
+            sensors.battery.send(battery);
+        }
         sensors.head.send(std_msgs::UInt16 { data: touches.head });
         sensors.body.send(std_msgs::UInt16 { data: touches.body });
         if !paused.odom {
@@ -428,12 +463,19 @@ fn start() -> Result<(), StartError> {
         sensors.joints.send(joints);
         sensors.flags.send(std_msgs::UInt32 { data: flags });
         sensors.package.send(package);
+        if ball_shown != Some(world_ball) {
+            world_ball_pub.send(std_msgs::Float32MultiArray {
+                data: world_ball.map_or(vec![], |b| b.to_vec()),
+                ..Default::default()
+            });
+            ball_shown = Some(world_ball);
+        }
         if shown.as_ref() != Some(&present) {
             present_pub.send(std_msgs::String { data: present.clone().unwrap_or_default() });
             shown = Some(present.clone());
         }
         if let (Some(id), true, true) = (present, publish_person, tick % person_every == 0) {
-            person_pub.send(miro_rl_msgs::Person { id, confidence: 0.9, ..Default::default() });
+            person_pub.send(miro_rl_msgs::Person { header: header(""), id, confidence: 0.9 });
         }
         if let Some(text) = text {
             summary_pub.send(std_msgs::String { data: text });
