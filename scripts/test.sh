@@ -41,6 +41,11 @@ run() {
 
 if [ $# -eq 0 ]; then
   run "cargo test --workspace" cargo test --workspace --locked
+  # The package in a catkin workspace (catkin_make reusing the release build above), rosmsg/rossrv,
+  # roslaunch --ros-args, rosparam, and our miro2_msg never hiding the MiRo MDK's.
+  run "catkin_make" bash "$here/catkin-check.sh"
+  # The soak, short: 3 min of master restarts, kill -9s and bad-input bursts (fixed seed, free port).
+  run "soak (short)" bash "$here/soak.sh" --minutes 3 --seed 1
   set -- tests/*.test
 fi
 export MIRO_RL_TEST_REPORT="$ROS_HOME/report.txt"
