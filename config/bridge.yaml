@@ -10,6 +10,7 @@ touch:
   # least this many pads in order, taking at most stroke_max_duration seconds.
   stroke_min_pads: 4
   stroke_max_duration: 2.5
+master_period: 0.5        # s between polls of the ROS master (0: no watch)
 status_rate: 1.0          # Hz: behaviour/status reports (and on every activity, outcome and safety change)
 # The closed-loop behaviours and the safety rules (miro_e::controller::ControllerConfig; every key
 # optional, these are the defaults). The dock is ~dock (config/dock.yaml), not controller/dock.
@@ -20,6 +21,7 @@ controller:
     sonar_stop: 0.10      # m: ... to zero here (as MiRo's demo)
     stale_after: 0.5      # s without a cliff, sonar or odometry reading: wheels stopped
     zero_means_near: false # true: a sonar reading of exactly 0 means "too close" (stop), not "nothing"
+    master_timeout: 1.5   # s without an answer from the ROS master (polled every ~master_period): wheels stopped
   head:
     scan_amplitude: 0.8   # rad either side while scanning
     scan_period: 4.0      # s per sweep

@@ -51,6 +51,7 @@ fn input() -> impl Strategy<Value = Input> {
         })),
         (num(), num(), num()).prop_map(|(l, r, t)| Input::Cliff(CliffReading { left: l as f32, right: r as f32, t })),
         (num(), num()).prop_map(|(range, t)| Input::Sonar(SonarReading { range: range as f32, t })),
+        any::<bool>().prop_map(Input::Master),
         Just(Input::Tick),
     ]
 }

@@ -8,6 +8,10 @@
 //! It also checks that no learning is lost: the table on disk after each restart is the one the
 //! old learner last reported.
 //!
+//! In the first rounds the master stays away for a while (`OUTAGE`): the bridge, still connected
+//! to the robot peer to peer, must stop the wheels within its `master_timeout` (1.5 s) and
+//! keep them stopped until the master is back.
+//!
 //! `MIRO_RL_MASTER_RESTARTS` (default 20) sets the number of restarts. Needs ROS 1; fails (does
 //! not skip) without it.
 
@@ -20,7 +24,8 @@ use std::time::{Duration, Instant};
 use faults::{median, poll, yaml_value, Core, Env, Node, RawSub};
 use miro_rl_core::energy;
 use miro_rl_core::table_file::TableKind;
-use miro_rl_nodes::msgs::miro_rl_msgs::EnergyStatus;
+use miro_rl_nodes::msgs::geometry_msgs::TwistStamped;
+use miro_rl_nodes::msgs::miro_rl_msgs::{BehaviourStatus, EnergyStatus};
 use miro_rl_nodes::supervise::xmlrpc::Value;
 
 const MOCK: &str = env!("CARGO_BIN_EXE_mock_miro");
@@ -30,6 +35,13 @@ const ENGAGEMENT: &str = env!("CARGO_BIN_EXE_engagement_learner");
 const NS: &str = "/miro";
 /// The promise: recovered within this long of a new master appearing.
 const BOUND: Duration = Duration::from_secs(10);
+/// Rounds with a long outage, and its length.
+const OUTAGE_ROUNDS: usize = 3;
+const OUTAGE: Duration = Duration::from_secs(4);
+/// The bridge's `master_timeout` (config default) plus one poll period and a margin for load.
+const WHEELS_STOP_WITHIN: Duration = Duration::from_millis(2500);
+const CMD_VEL: &str = "/miro/control/cmd_vel";
+const BEHAVIOUR: &str = "/miro/behaviour/status";
 
 fn config(file: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config").join(file)
@@ -171,10 +183,49 @@ fn suite_recovers_from_master_restarts() {
     let mut worst_part = String::new();
     let table = data.join("energy.yaml");
     let mut checked_tables = 0;
+    let mut moving_before = 0;
     for round in 1..=restarts {
         let old_pid = core.as_ref().unwrap().pid;
+        let wheels = if round <= OUTAGE_ROUNDS {
+            let uri = env.publishers(CMD_VEL).into_iter().next().expect("the bridge publishes cmd_vel");
+            let w = RawSub::<TwistStamped>::connect(&uri, CMD_VEL, &format!("/wheels_{round}")).expect("cmd_vel");
+            let uri = env.publishers(BEHAVIOUR).into_iter().next().expect("the bridge publishes behaviour/status");
+            let b = RawSub::<BehaviourStatus>::connect(&uri, BEHAVIOUR, &format!("/safety_{round}")).expect("status");
+            std::thread::sleep(Duration::from_secs(2));
+            Some((w, b))
+        } else {
+            None
+        };
         let t_kill = Instant::now();
         core.take().unwrap().kill();
+        if let Some((w, b)) = wheels {
+            std::thread::sleep(OUTAGE);
+            let status = b.msgs.lock().unwrap();
+            let said =
+                status.iter().filter(|(t, _)| *t >= t_kill).map(|(_, s)| (s.safety_event.clone(), s.stale.clone()));
+            let said: Vec<_> = said.collect();
+            println!("restart {round}: behaviour/status while the master was away: {said:?}");
+            assert!(
+                said.iter().any(|(e, stale)| e == "master_lost" && stale == &["master"]),
+                "restart {round}: the bridge never said the master was lost (and only that)"
+            );
+            let msgs = w.msgs.lock().unwrap();
+            let moving = |m: &TwistStamped| m.twist.linear.x != 0.0 || m.twist.angular.z != 0.0;
+            let after: Vec<_> = msgs.iter().filter(|(t, _)| *t >= t_kill + WHEELS_STOP_WITHIN).collect();
+            let moved = msgs.iter().filter(|(t, m)| *t < t_kill && moving(m)).count();
+            moving_before += moved;
+            let stopped_at = msgs.iter().rposition(|(_, m)| moving(m)).map(|i| msgs[i].0.duration_since(t_kill));
+            println!(
+                "restart {round}: master away {OUTAGE:?}: {} cmd_vel frames after {WHEELS_STOP_WITHIN:?}, \
+                 {moved} moving frames before the kill, last moving frame {stopped_at:?} after the kill",
+                after.len()
+            );
+            assert!(after.len() > 10, "restart {round}: the bridge stopped sending cmd_vel without a master");
+            assert!(
+                after.iter().all(|(_, m)| !moving(m)),
+                "restart {round}: the wheels still turn {WHEELS_STOP_WITHIN:?} after the master went away"
+            );
+        }
         let new = Core::start(&env, round);
         assert_ne!(new.pid, old_pid);
         let t_up = Instant::now();
@@ -246,6 +297,10 @@ fn suite_recovers_from_master_restarts() {
             since_kill.last().unwrap()
         );
         std::thread::sleep(Duration::from_millis(500));
+    }
+    if restarts > 0 {
+        // Otherwise "the wheels stopped" proved nothing.
+        assert!(moving_before > 0, "the robot never moved before an outage: the wheel check is void");
     }
     let worst = recovery.iter().cloned().fold(0.0, f64::max);
     let worst_kill = since_kill.iter().cloned().fold(0.0, f64::max);
