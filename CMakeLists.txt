@@ -13,7 +13,7 @@
 # (a CMake list of VAR=VALUE) adds variables to cargo's environment, e.g. to let cargo reuse a build
 # made in another environment.
 cmake_minimum_required(VERSION 3.0.2)
-project(miro_rl NONE)
+project(miro_rl)
 
 find_package(catkin REQUIRED)
 catkin_package()
