@@ -11,8 +11,8 @@ person_view:              # the person stands in front of the robot's body
   sway: 0.05              # m sideways, slowly
   sway_period: 9.0
   photo_period: 6.0       # s each of the persona's photos is shown
-ball:                     # the blue ball on the floor, odometry frame
-  present: true
-  x: 0.9
-  y: 0.3
-  diameter: 0.055
+  # walk: {start: 5.0, speed: 0.04, distance: 0.4}  # instead of keeping in front of the body: the person
+  #                       # stays where they stood on arriving and, start s later, walks sideways
+  #                       # (speed m/s, + to the robot's left as it was then) for distance m
+ball:                     # the blue ball: where it is comes from mock_miro's world (mock.yaml world.ball,
+  diameter: 0.055         # mock/set_ball, rolling) on mock/ball; this is its size, m

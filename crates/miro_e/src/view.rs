@@ -66,7 +66,8 @@ impl CameraPose {
 }
 
 /// Where the mock's person stands: in front of the robot's body (a person engaging a pet robot
-/// keeps in front of it), swaying sideways slowly.
+/// keeps in front of it), swaying sideways slowly; or, with a [`Walk`], where they stood when they
+/// arrived (in the world, whatever the robot does next), walking sideways from there.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PersonView {
@@ -83,6 +84,27 @@ pub struct PersonView {
     pub sway_period: f64,
     /// Seconds each of the persona's photos is shown before the next.
     pub photo_period: f64,
+    /// The person walks sideways (and stays put in the world) instead of keeping in front of the body.
+    pub walk: Option<Walk>,
+}
+
+/// A walk sideways: `start` s after arriving the person walks at `speed` m/s (+: to the left of
+/// the robot as it stood when they arrived) until they are `distance` m from where they stood,
+/// then stands there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Walk {
+    pub start: f64,
+    pub speed: f64,
+    pub distance: f64,
+}
+
+impl Walk {
+    /// How far sideways the person is `since` s after arriving, m (signed as `speed`).
+    pub fn offset(&self, since: f64) -> f64 {
+        let walked = (self.speed.abs() * (since - self.start).max(0.0)).min(self.distance);
+        walked * self.speed.signum()
+    }
 }
 
 impl Default for PersonView {
@@ -95,6 +117,7 @@ impl Default for PersonView {
             sway: 0.05,
             sway_period: 9.0,
             photo_period: 6.0,
+            walk: None,
         }
     }
 }
@@ -117,12 +140,26 @@ impl PersonView {
         if !(self.sway.is_finite() && self.sway >= 0.0) {
             return Err(format!("person_view.sway {} must be >= 0", self.sway));
         }
+        if let Some(w) = &self.walk {
+            if !(w.start.is_finite() && w.start >= 0.0) {
+                return Err(format!("person_view.walk.start {} must be >= 0", w.start));
+            }
+            if !(w.speed.is_finite() && w.speed != 0.0 && w.speed.abs() <= 2.0) {
+                return Err(format!("person_view.walk.speed {} must be non-zero, at most 2 m/s either way", w.speed));
+            }
+            if !(w.distance.is_finite() && w.distance >= 0.0 && w.distance <= 10.0) {
+                return Err(format!("person_view.walk.distance {} must be within 0 .. 10 m", w.distance));
+            }
+        }
         Ok(())
     }
 
-    /// The face centre in the world at time `t`, for the robot at `pose`.
+    /// The face centre in the world `t` s after the person arrived. Without a walk, `pose` is
+    /// where the robot is now (the person keeps in front of it, `t` only sets the sway); with
+    /// one, `pose` is where the robot was when they arrived.
     pub fn face_position(&self, pose: &Pose, t: f64) -> [f64; 3] {
-        let lateral = self.sway * (std::f64::consts::TAU * t / self.sway_period).sin();
+        let walked = self.walk.map_or(0.0, |w| w.offset(t));
+        let lateral = self.sway * (std::f64::consts::TAU * t / self.sway_period).sin() + walked;
         let (s, c) = pose.theta.sin_cos();
         let ahead = CAMERA_FORWARD + self.distance;
         [pose.x + c * ahead - s * lateral, pose.y + s * ahead + c * lateral, self.face_height]
@@ -191,9 +228,32 @@ mod tests {
     }
 
     #[test]
+    fn a_walking_person_stands_then_walks_sideways_then_stops() {
+        let v = PersonView {
+            sway: 0.0,
+            walk: Some(Walk { start: 2.0, speed: -0.05, distance: 0.3 }),
+            ..PersonView::default()
+        };
+        let arrived = Pose { x: 1.0, y: 0.5, theta: std::f64::consts::FRAC_PI_2 };
+        let ahead = CAMERA_FORWARD + v.distance;
+        let at = |t: f64| v.face_position(&arrived, t);
+        assert!(close(at(0.0), [1.0, 0.5 + ahead, v.face_height]));
+        assert!(close(at(2.0), at(0.0)));
+        // Facing +y, the robot's right is +x: a negative speed walks towards +x.
+        assert!(close(at(4.0), [1.0 + 0.1, 0.5 + ahead, v.face_height]));
+        assert!(close(at(8.0), [1.0 + 0.3, 0.5 + ahead, v.face_height]));
+        assert!(close(at(60.0), at(8.0)));
+    }
+
+    #[test]
     fn bad_views_are_refused() {
         let v = PersonView { distance: f64::NAN, ..PersonView::default() };
         assert!(v.validate().unwrap_err().contains("distance"));
         assert!(PersonView { sway: -1.0, ..PersonView::default() }.validate().is_err());
+        let walk =
+            |speed| PersonView { walk: Some(Walk { start: 0.0, speed, distance: 0.2 }), ..PersonView::default() };
+        assert!(walk(0.0).validate().unwrap_err().contains("walk.speed"));
+        assert!(walk(f64::NAN).validate().is_err());
+        assert!(walk(0.1).validate().is_ok());
     }
 }

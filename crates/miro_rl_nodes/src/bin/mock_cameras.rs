@@ -7,8 +7,10 @@
 //! rendering and JPEG encoding never delay its 50 Hz sensor loop.
 //!
 //! Subscribes `sensors/odom` and `sensors/kinematic_joints` (from mock_miro: where the body is and
-//! where the head points) and `mock/present` (std_msgs/String: the persona in view, empty for
-//! none). Publishes `sensors/caml/compressed` and `sensors/camr/compressed`
+//! where the head points), `mock/present` (std_msgs/String: the persona in view, empty for
+//! none; with `~person_view/walk` the person stays where they stood when they arrived and walks
+//! sideways from there) and `mock/ball` (std_msgs/Float32MultiArray `[x, y]`, `[]` for none:
+//! where mock_miro's world has the ball now, rolling or moved by a test; `~ball/diameter` sizes it). Publishes `sensors/caml/compressed` and `sensors/camr/compressed`
 //! (sensor_msgs/CompressedImage, format `jpeg`, stamped, frame ids `head_cam{l,r}_optical`).
 
 use std::collections::BTreeMap;
@@ -31,19 +33,16 @@ use miro_vision::synth::{render, Background, BallPlacement};
 use rosrust::ros_info;
 use serde::Deserialize;
 
-/// `~ball`: where the ball lies on the floor (odometry frame), or `present: false` for no ball.
+/// `~ball`: the ball's size (where it is comes from mock_miro's world, on `mock/ball`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct BallPlace {
-    present: bool,
-    x: f64,
-    y: f64,
     diameter: f64,
 }
 
 impl Default for BallPlace {
     fn default() -> Self {
-        BallPlace { present: true, x: 0.9, y: 0.3, diameter: BALL_DIAMETER_M }
+        BallPlace { diameter: BALL_DIAMETER_M }
     }
 }
 
@@ -52,6 +51,10 @@ struct Seen {
     pose: Pose,
     joints: Option<[f64; 4]>,
     present: String,
+    /// Where the body stood when the person in view arrived, and when (the node's clock).
+    arrived: (Pose, f64),
+    /// The ball on the floor (odometry frame), from `mock/ball`.
+    ball: Option<[f64; 2]>,
 }
 
 fn photos_of(
@@ -118,7 +121,21 @@ fn main() {
             }
         })?;
         let s = seen.clone();
-        let _present = rosrust::subscribe("mock/present", 2, move |m: std_msgs::String| s.lock().present = m.data)?;
+        let arrival_clock = common::Clock::start();
+        let _present = rosrust::subscribe("mock/present", 2, move |m: std_msgs::String| {
+            let mut s = s.lock();
+            if s.present != m.data {
+                s.arrived = (s.pose, arrival_clock.now());
+                s.present = m.data;
+            }
+        })?;
+        let s = seen.clone();
+        let _ball = rosrust::subscribe("mock/ball", 2, move |m: std_msgs::Float32MultiArray| {
+            s.lock().ball = match m.data[..] {
+                [x, y] if x.is_finite() && y.is_finite() => Some([x.into(), y.into()]),
+                _ => None,
+            };
+        })?;
         let cams = [
             (
                 Camera::Left,
@@ -133,18 +150,20 @@ fn main() {
         ];
         let model = CameraModel::miro_e(width, height);
         let background = Background { seed, ..Background::default() };
-        ros_info!(
-            "mock_cameras: {width}x{height} at {rate} Hz, ball {}",
-            if ball.present { "on the floor" } else { "none" }
-        );
-        let clock = common::Clock::start();
+        ros_info!("mock_cameras: {width}x{height} at {rate} Hz, ball of {} m where mock/ball says", ball.diameter);
+        let clock = arrival_clock;
         let period = Duration::from_secs_f64(1.0 / rate);
         let mut next = std::time::Instant::now();
         while rosrust::is_ok() {
             let t = clock.now();
-            let (pose, joints, present) = {
+            let (pose, joints, present, arrived, ball_at) = {
                 let s = seen.lock();
-                (s.pose, s.joints.unwrap_or(JOINT_DEFAULT), s.present.clone())
+                (s.pose, s.joints.unwrap_or(JOINT_DEFAULT), s.present.clone(), s.arrived, s.ball)
+            };
+            // Walking: where they stood on arrival, `t` since then; else in front of the body now.
+            let face = match view.walk {
+                Some(_) => view.face_position(&arrived.0, t - arrived.1),
+                None => view.face_position(&pose, t),
             };
             let stamp = rosrust::now();
             let shown = photos.get(&present).filter(|p| !p.is_empty());
@@ -153,18 +172,13 @@ fn main() {
                 let faces: Vec<PhotoAt> = shown
                     .map(|p| {
                         let portrait = &p[view.photo_index(t, p.len())];
-                        PhotoAt {
-                            photo: &portrait.photo,
-                            at: cam.to_camera(view.face_position(&pose, t)),
-                            height_m: portrait.height_m,
-                        }
+                        PhotoAt { photo: &portrait.photo, at: cam.to_camera(face), height_m: portrait.height_m }
                     })
                     .into_iter()
                     .collect();
-                let balls: Vec<BallAt> = ball
-                    .present
-                    .then(|| BallAt {
-                        at: cam.to_camera([ball.x, ball.y, ball.diameter / 2.0]),
+                let balls: Vec<BallAt> = ball_at
+                    .map(|[x, y]| BallAt {
+                        at: cam.to_camera([x, y, ball.diameter / 2.0]),
                         diameter_m: ball.diameter,
                         colour: BallPlacement::BLUE,
                     })
