@@ -8,7 +8,6 @@ use serde::{Deserialize, Serialize};
 use super::analysis::{self, playing_q, Threshold};
 use super::{state_index, EnergyAction, EnergyConfig, LevelTracker, Mode, VoltageMap, LEVELS};
 use crate::config::{check_range, ConfigError, Validate};
-use crate::policy::EpsilonGreedy;
 use crate::qtable::QTable;
 use crate::table_file::TableFile;
 
@@ -317,8 +316,13 @@ impl OnlineEnergy {
             }
         }
         if learning {
-            let policy = EpsilonGreedy { epsilon: self.online.online_epsilon, decay: 1.0 };
-            d.action = EnergyAction::from_index(policy.choose(self.table.row(s), rng));
+            // Explore with online_epsilon, drawing as EpsilonGreedy::choose does; otherwise keep the
+            // greedy decision above, tie rule included. (Argmax picks play at a tie: learning online,
+            // the robot left the dock at once at level 1, never charged, and learned that the dock
+            // is worth less each time, until it ran flat; found by scripts/soak.sh.)
+            if rng.gen::<f64>() < self.online.online_epsilon {
+                d.action = EnergyAction::from_index(rng.gen_range(0..2));
+            }
             d.explored = (d.action == EnergyAction::GoToDock) != (d.q_dock > d.q_play);
         }
         if !depleted {
@@ -407,6 +411,19 @@ mod tests {
         o.replace_table(QTable::new(2 * LEVELS, 2), 0);
         assert_eq!((o.episodes(), o.updates(), o.threshold()), (0, 0, None));
         assert_eq!(o.decision().map(|d| d.action), Some(EnergyAction::Play));
+    }
+
+    #[test]
+    fn unlearned_states_keep_the_decision_in_force_while_learning_online() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
+        let trained = train(&EnergyConfig::default(), &mut rng).table;
+        let mut o = OnlineEnergy::new(trained, EnergyConfig::default(), online(true, 0.0), 200);
+        assert_eq!(o.reading(4.3, &mut rng).unwrap().decision.action, EnergyAction::GoToDock);
+        // Docked at level 1 (never visited in training: Q ties at 0): the robot stays to charge.
+        let s = o.set_mode(Mode::Charging, &mut rng).unwrap();
+        assert_eq!(s.decision.action, EnergyAction::GoToDock, "{}", s.reason);
+        assert_eq!(o.reading(4.5, &mut rng).unwrap().decision.action, EnergyAction::GoToDock);
+        assert_eq!(o.reading(5.3, &mut rng).unwrap().decision.action, EnergyAction::Play);
     }
 
     #[test]
