@@ -269,6 +269,34 @@ impl Clock {
     }
 }
 
+/// A fixed rate on the monotonic clock, for loops paced by hardware (the bridge's control frames,
+/// the mock robot's sensors). rosrust's `rate()` sleeps on ROS time, which under `/use_sim_time`
+/// stands still (and ignores SIGINT) until someone publishes `/clock`.
+#[derive(Debug)]
+pub struct WallRate {
+    period: Duration,
+    next: Instant,
+}
+
+impl WallRate {
+    /// `hz` ticks per second (clamped to 0.01..10000).
+    pub fn new(hz: f64) -> Self {
+        let hz = if hz.is_finite() { hz.clamp(0.01, 10_000.0) } else { 1.0 };
+        WallRate { period: Duration::from_secs_f64(1.0 / hz), next: Instant::now() }
+    }
+
+    /// Sleeps until the next tick; a late tick does not try to catch up.
+    pub fn sleep(&mut self) {
+        self.next += self.period;
+        let now = Instant::now();
+        if self.next > now {
+            std::thread::sleep(self.next - now);
+        } else {
+            self.next = now;
+        }
+    }
+}
+
 /// Something done every `period` seconds (0 or less: never): saves, status reports.
 #[derive(Debug)]
 pub struct Every {

@@ -515,7 +515,7 @@ fn start() -> Result<(), StartError> {
     watch_master(&bridge, param("~master_period", 0.5)?);
     ros_info!("bridging /{robot}: closed-loop control at {control_rate} Hz");
 
-    let rate = rosrust::rate(control_rate.clamp(1.0, 100.0));
+    let mut rate = common::WallRate::new(control_rate.clamp(1.0, 100.0));
     let every = |hz: f64| (control_rate / hz.clamp(0.01, control_rate)).round().max(1.0) as u64;
     let (motion_every, status_every) = (every(motion_rate), every(status_rate));
     let mut tick = 0u64;

@@ -180,7 +180,7 @@ fn mics_loop(
     let mut live: Vec<(f64, Source)> = Vec::new();
     let mut made = 0u64;
     let started = Instant::now();
-    let rate = rosrust::rate(1.0 / BLOCK_SECONDS);
+    let mut rate = common::WallRate::new(1.0 / BLOCK_SECONDS);
     let layout = std_msgs::MultiArrayLayout {
         dim: vec![
             std_msgs::MultiArrayDimension { label: "channels".into(), size: 4, stride: 2000 },
@@ -347,7 +347,7 @@ fn start() -> Result<(), StartError> {
         }
     })?;
 
-    let rate = rosrust::rate(rate_hz.clamp(1.0, 1000.0));
+    let mut rate = common::WallRate::new(rate_hz.clamp(1.0, 1000.0));
     let dt = 1.0 / rate_hz.clamp(1.0, 1000.0);
     let person_every = (rate_hz / person_rate.clamp(0.1, rate_hz)).round().max(1.0) as u64;
     let ball_every = (rate_hz / ball_rate.clamp(0.1, rate_hz)).round().max(1.0) as u64;
