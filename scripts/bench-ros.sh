@@ -5,6 +5,11 @@
 #     miro_bridge, hearing and mock_miro (and vision and mock_cameras when they are built), idle
 #     and under the mock robot's full load: 50 Hz sensors (cliff and sonar included), mics at 40
 #     blocks/s through the hearing node, camera frames when mock_cameras runs;
+#     and (when vision and mock_cameras are built) a camera phase: the bridge with mock_cameras at
+#     15 fps x 2, the vision node looking at every frame (~max_rate 15), alice in view (her photos,
+#     recognised from a gallery enrolled here) and the ball tracked (track_ball), so that faces and
+#     ball percepts reach the bridge at the full rate while the mics flow into the hearing node;
+#     the faces/ball messages that reached the topics in the window are counted;
 #  2. head-pat-to-action latency over BENCH_PATS pats (crates/miro_rl_nodes/examples/bench_ros.rs
 #     says exactly what is timed).
 # Uses the release binaries in target/ros (runs scripts/build.sh when they are missing) and builds
@@ -22,55 +27,14 @@ HOLD_MS=20
 GAP_MS=40                        # release time between pats: must exceed the debounce
 LIB="$MIRO_RL_PREFIX/lib/miro_rl"
 [ -x "$LIB/miro_bridge" ] || bash scripts/build.sh
-cargo build --release --locked -q -p miro_rl_nodes --example bench_ros
+cargo build --release -q -p miro_rl_nodes --example bench_ros
 BENCH="${CARGO_TARGET_DIR:-$MIRO_RL_ROOT/target}/release/examples/bench_ros"
 HZ="$(getconf CLK_TCK)"
+# Each node in-process (no supervisor), so that /proc/<pid> of roslaunch's child is the node itself.
+export MIRO_RL_SUPERVISE=0
 
-WORK="$(mktemp -d /tmp/miro_rl_bench.XXXXXX)"
-export ROS_HOME="$WORK/ros_home" ROS_LOG_DIR="$WORK/log" ROS_HOSTNAME=localhost
-unset ROS_IP ROS_NAMESPACE
-PORT="$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
-export ROS_MASTER_URI="http://localhost:$PORT"
-
-PIDS=()       # what the current phase started
-CORE_PID=""
-stop_phase() { # SIGINT (roslaunch then stops its nodes), wait up to 20 s, SIGKILL the rest
-  local p alive i
-  [ "${#PIDS[@]}" -gt 0 ] || return 0
-  for p in "${PIDS[@]}"; do kill -INT "$p" 2>/dev/null || true; done
-  for i in $(seq 100); do
-    alive=0
-    for p in "${PIDS[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
-    [ "$alive" = 0 ] && break
-    sleep 0.2
-  done
-  for p in "${PIDS[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
-  PIDS=()
-}
-cleanup() {
-  local rc=$? i
-  trap - EXIT INT TERM
-  stop_phase
-  if [ -n "$CORE_PID" ]; then
-    kill -INT "$CORE_PID" 2>/dev/null || true
-    for i in $(seq 50); do kill -0 "$CORE_PID" 2>/dev/null || break; sleep 0.2; done
-    kill -KILL "$CORE_PID" 2>/dev/null || true
-  fi
-  if [ "$rc" = 0 ]; then rm -rf "$WORK"; else echo "bench: failed (rc $rc); logs kept in $WORK" >&2; fi
-  exit "$rc"
-}
-trap cleanup EXIT
-trap 'exit 130' INT TERM
-
-roscore -p "$PORT" > "$WORK/roscore.log" 2>&1 &
-CORE_PID=$!
-for i in $(seq 150); do
-  /usr/bin/python3 -c 'import sys, xmlrpc.client; xmlrpc.client.ServerProxy(sys.argv[1]).getUri("bench")' \
-    "$ROS_MASTER_URI" 2>/dev/null && break
-  kill -0 "$CORE_PID" 2>/dev/null || { cat "$WORK/roscore.log" >&2; exit 1; }
-  [ "$i" = 150 ] && { echo "bench: the master on port $PORT did not answer" >&2; exit 1; }
-  sleep 0.2
-done
+source "$MIRO_RL_ROOT/scripts/bench-common.sh"
+bench_start miro_rl_bench
 
 child_pid() { # $1 parent pid, $2 binary name: the child of $1 running that binary
   local c exe
@@ -144,13 +108,24 @@ EOF
 measure_phase() {
   local name="$1" pairs nodes
   shift
-  if [ "$name" = load ]; then nodes=("${LOAD_NODES[@]}"); else nodes=("${NODES[@]}"); fi
+  case "$name" in
+    load) nodes=("${LOAD_NODES[@]}") ;;
+    camera) nodes=("${CAMERA_NODES[@]}") ;;
+    *) nodes=("${NODES[@]}") ;;
+  esac
   roslaunch "$@" > "$WORK/${name}_launch.log" 2>&1 &
   PIDS+=($!)
   pairs="$(wait_children "${PIDS[0]}" "${nodes[@]}")"
+  if [ "$name" = camera ]; then camera_setup; fi
   sleep "$WARMUP"
+  local counter=""
+  if [ "$name" = camera ]; then
+    /usr/bin/python3 "$WORK/count.py" "$WINDOW" > "$WORK/camera_counts" 2>&1 &
+    counter=$!
+  fi
   # shellcheck disable=SC2086
   measure "$name" $pairs
+  if [ -n "$counter" ]; then wait "$counter" || true; fi
   stop_phase
 }
 echo "bench: idle phase (${WARMUP} s warm-up, ${WINDOW} s window)..." >&2
@@ -160,6 +135,86 @@ measure_phase idle "$WORK/idle.launch"
 # 50 Hz sensors; both learners; bridge at 50 Hz control).
 echo "bench: load phase (mock.launch, full 50 Hz sensor load)..." >&2
 measure_phase load miro_rl mock.launch robot:=miro vision:="$VISION" data_dir:="$WORK/data_load"
+
+# Phase 2b, camera: the bridge under camera percepts at the full rate (see the top).
+CAMERA_NODES=(miro_bridge hearing mock_miro vision mock_cameras)
+camera_setup() { # alice in front of the robot, the ball in front of it, track_ball
+  rostopic pub -l /miro/mock/present std_msgs/String "data: alice" > /dev/null 2>&1 &
+  PIDS+=($!)
+  rostopic pub -l /miro/engagement/action miro_rl_msgs/EngagementAction "{seq: 1, action: track_ball}" \
+    > /dev/null 2>&1 &
+  PIDS+=($!)
+  sleep 10 # the vision node loads its models; the robot finds the ball
+}
+if $VISION; then
+  GALLERY="$WORK/gallery.yaml"
+  "$MIRO_RL_PREFIX/bin/miro-rl" face enroll --gallery "$GALLERY" --id alice "$MIRO_RL_TEST_IMAGES/obama.jpg" \
+    > "$WORK/enroll.log"
+  cat > "$WORK/camera.launch" <<EOF
+<launch>
+  <group ns="miro">
+    <include file="\$(find miro_rl)/launch/suite.launch">
+      <arg name="robot" value="miro"/>
+      <arg name="run_learners" value="false"/>
+      <arg name="data_dir" value="$WORK/data_camera"/>
+      <arg name="gallery" value="$GALLERY"/>
+    </include>
+    <param name="vision/max_rate" value="15.0"/>
+    <param name="miro_bridge/action_timeout" value="600.0"/>
+    <param name="miro_bridge/controller/ball/approach_distance" value="0.4"/>
+    <node pkg="miro_rl" type="mock_miro" name="mock_miro">
+      <param name="robot" value="miro"/>
+      <rosparam file="\$(find miro_rl)/config/mock.yaml" command="load"/>
+      <rosparam file="\$(find miro_rl)/config/dock.yaml" command="load"/>
+      <rosparam param="world">{ball: {x: 0.9, y: 0.0}}</rosparam>
+      <rosparam param="personas">[]</rosparam>
+      <param name="publish_person" value="false"/>
+    </node>
+    <node pkg="miro_rl" type="mock_cameras" name="mock_cameras">
+      <rosparam file="\$(find miro_rl)/config/mock_cameras.yaml" command="load"/>
+      <rosparam param="personas">[\$(find miro_rl)/config/persona_alice.yaml]</rosparam>
+      <param name="face_dir" value="$MIRO_RL_TEST_IMAGES"/>
+    </node>
+  </group>
+</launch>
+EOF
+  cat > "$WORK/count.py" <<'EOF'
+import sys
+import time
+
+import rospy
+from miro_rl_msgs.msg import Ball, Faces
+from std_msgs.msg import Int16MultiArray
+
+n = {"faces": 0, "with_face": 0, "ball": 0, "ball_seen": 0, "mics": 0}
+
+
+def on_faces(m):
+    n["faces"] += 1
+    n["with_face"] += bool(m.faces)
+
+
+def on_ball(m):
+    n["ball"] += 1
+    n["ball_seen"] += m.seen
+
+
+def on_mics(m):
+    n["mics"] += 1
+
+
+rospy.init_node("bench_count", anonymous=True)
+rospy.Subscriber("/miro/faces", Faces, on_faces)
+rospy.Subscriber("/miro/ball", Ball, on_ball)
+rospy.Subscriber("/miro/sensors/mics", Int16MultiArray, on_mics)
+w = float(sys.argv[1])
+time.sleep(w)
+print("camera: per second over %.0f s: faces %.1f (%.1f with a face), ball %.1f (%.1f seen), mics blocks %.1f"
+      % (w, n["faces"] / w, n["with_face"] / w, n["ball"] / w, n["ball_seen"] / w, n["mics"] / w))
+EOF
+  echo "bench: camera phase (mock_cameras 15 fps x 2, vision at 15 Hz per camera, alice and the ball in view)..." >&2
+  measure_phase camera "$WORK/camera.launch"
+fi
 
 # Phase 3, latency: bridge + engagement_learner (config/bridge.yaml and config/engagement.yaml,
 # with ~touch/debounce lowered so that pats can come every HOLD+GAP ms), no mock; the bench client
@@ -186,10 +241,13 @@ echo "miro_rl ROS bench: $(nproc) cores, loopback, release binaries ($LIB), $(da
 echo "CPU: utime+stime over ${WINDOW} s after ${WARMUP} s warm-up; MB = 10^6 bytes; load average at the start: $LOAD0"
 echo "idle: suite with no input, mock_miro alone (no users, no subscribers); load: roslaunch miro_rl mock.launch"
 echo "load: mock sensors at 50 Hz (incl. cliff, sonar), mics 40 blocks/s into hearing, camera frames: $VISION"
-echo "      (miro_bridge before the closed-loop controller: 3.45 % of one core under the 50 Hz load, no mics)"
+echo "      (miro_bridge before the closed-loop controller: 3.45 % of one core under the 50 Hz load, no mics; 3.79 % with mics)"
+echo "camera: the bridge, hearing, mock_miro, vision (~max_rate 15) and mock_cameras (15 fps x 2); alice and the ball in view, track_ball"
+echo "each node measured in-process (MIRO_RL_SUPERVISE=0: no supervisor process in front of it)"
 printf '%-19s %-5s %9s %9s %8s\n' node phase "RSS MB" "HWM MB" "CPU %"
 sort -s -k1,1 "$WORK/results"
 echo
+if [ -f "$WORK/camera_counts" ]; then cat "$WORK/camera_counts"; fi
 sed 's/^/latency: /' "$WORK/latency"
 echo "latency: action = pat published on /lat/sensors/touch_head -> next /lat/engagement/action received"
 echo "latency: bridge = same pat -> first /lat/motion_state with that action's seq (sent by the bridge"
@@ -204,4 +262,9 @@ verdict() { awk -v v="$1" -v t="$2" 'BEGIN { print (v + 0 < t + 0) ? "PASS" : "F
 set -- $max_hwm
 echo "target: RSS < 10 MB per node:                 worst VmHWM $4 MB ($1, $2) -> $(verdict "$4" 10)"
 echo "target: miro_bridge < 5 % of one core (load): $bridge_cpu % -> $(verdict "$bridge_cpu" 5)"
+camera_cpu="$(awk '$1 == "miro_bridge" && $2 == "camera" { print $5 }' "$WORK/results")"
+if [ -n "$camera_cpu" ]; then
+  echo "target: miro_bridge < 5 % of one core (camera): $camera_cpu % -> $(verdict "$camera_cpu" 5)"
+  echo "pi3b+: miro_bridge (camera) about $(awk -v c="$camera_cpu" 'BEGIN { printf "%.0f-%.0f", 10 * c, 20 * c }') % of one Cortex-A53 core (10-20x this box)"
+fi
 echo "target: p99 pat->action < 5 ms (loopback):    $p99 ms -> $(verdict "$p99" 5)"

@@ -29,50 +29,13 @@ BENCH="${CARGO_TARGET_DIR:-$MIRO_RL_ROOT/target}/release/examples/bench_vision"
 HZ="$(getconf CLK_TCK)"
 LOAD0="$(cut -d' ' -f1-3 /proc/loadavg)" # other work on the machine skews the figures: say so
 
-WORK="$(mktemp -d /tmp/miro_rl_bench_vision.XXXXXX)"
-export ROS_HOME="$WORK/ros_home" ROS_LOG_DIR="$WORK/log" ROS_HOSTNAME=localhost
-unset ROS_IP ROS_NAMESPACE
-PORT="$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
-export ROS_MASTER_URI="http://localhost:$PORT"
-
-PIDS=()
-CORE_PID=""
-cleanup() { # SIGINT, wait up to 10 s, SIGKILL the rest; then the master
-  local rc=$? p i alive
-  trap - EXIT INT TERM
-  for p in "${PIDS[@]}"; do kill -INT "$p" 2>/dev/null || true; done
-  for i in $(seq 50); do
-    alive=0
-    for p in "${PIDS[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
-    [ "$alive" = 0 ] && break
-    sleep 0.2
-  done
-  for p in "${PIDS[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
-  if [ -n "$CORE_PID" ]; then
-    kill -INT "$CORE_PID" 2>/dev/null || true
-    for i in $(seq 50); do kill -0 "$CORE_PID" 2>/dev/null || break; sleep 0.2; done
-    kill -KILL "$CORE_PID" 2>/dev/null || true
-  fi
-  if [ "$rc" = 0 ]; then rm -rf "$WORK"; else echo "bench: failed (rc $rc); logs kept in $WORK" >&2; fi
-  exit "$rc"
-}
-trap cleanup EXIT
-trap 'exit 130' INT TERM
+source "$MIRO_RL_ROOT/scripts/bench-common.sh"
+bench_start miro_rl_bench_vision
 
 # The gallery: alice and bob from one photo each (the photos shown are others of alice).
 GALLERY="$WORK/gallery.yaml"
 "$CLI" face enroll --gallery "$GALLERY" --id alice "$MIRO_RL_TEST_IMAGES/obama.jpg" > "$WORK/enroll.log"
 "$CLI" face enroll --gallery "$GALLERY" --id bob "$MIRO_RL_TEST_IMAGES/biden.jpg" >> "$WORK/enroll.log"
-
-roscore -p "$PORT" > "$WORK/roscore.log" 2>&1 &
-CORE_PID=$!
-for i in $(seq 150); do
-  /usr/bin/python3 -c 'import sys, xmlrpc.client; xmlrpc.client.ServerProxy(sys.argv[1]).getUri("bench")' \
-    "$ROS_MASTER_URI" 2>/dev/null && break
-  kill -0 "$CORE_PID" 2>/dev/null || { cat "$WORK/roscore.log" >&2; exit 1; }
-  [ "$i" = 150 ] && { echo "bench: the master on port $PORT did not answer" >&2; exit 1; }
-  sleep 0.2
-done
 
 # The vision node in /vb with config/vision.yaml, in-process (no supervisor: /proc is the node's).
 rosparam load config/vision.yaml /vb/vision
