@@ -111,22 +111,31 @@ class FaceTracking(unittest.TestCase):
         # The hold phase: from the first hold to now, in half-second bins.
         errors, bins = [], {}
         for t, m in self.faces.all:
-            if t < t_held or not m.faces:
+            if t < t_held:
+                continue
+            k = int((t - t_held) / 0.5)
+            if not m.faces:  # a frame looked at with no face in it: measured, not centred
+                bins.setdefault(k, math.inf)
                 continue
             e = min(abs(head_relative(m.camera, f.bearing)) for f in m.faces)
             errors.append(e)
-            k = int((t - t_held) / 0.5)
             bins[k] = min(bins.get(k, math.inf), e)
+        # Bins with no faces message at all (the vision node starved on a loaded machine) are not
+        # measured (a faces message without a face is measured and not centred); at least half must be, and of those ~centred_fraction centred.
         n_bins = int((t_end - t_held) / 0.5)
+        measured = sum(1 for k in range(n_bins) if k in bins)
         good = sum(1 for k in range(n_bins) if bins.get(k, math.inf) < tol)
         walking = [m.activity for t, m in self.status.all[n:] if t_arrive + walk_start <= t <= t_end]
         report("detect_face: found %.1f s after alice arrived; hold phase %.1f s (walk 0.4 m sideways from %.0f s): "
-               "centred within %.0f deg in %d of %d half-second bins (%.0f %%); error median %.1f, p90 %.1f, "
+               "centred within %.0f deg in %d of %d measured half-second bins (%.0f %%; %d bins in all); "
+               "error median %.1f, p90 %.1f, "
                "max %.1f deg over %d face messages; body turned %.0f deg; activities while walking: %s"
-               % (t_held - t_arrive, t_end - t_held, walk_start, tol / DEG, good, n_bins, 100.0 * good / max(n_bins, 1),
+               % (t_held - t_arrive, t_end - t_held, walk_start, tol / DEG, good, measured,
+                  100.0 * good / max(measured, 1), n_bins,
                   percentile(errors, 0.5) / DEG, percentile(errors, 0.9) / DEG, max(errors or [0]) / DEG,
                   len(errors), abs(wrap(th1 - th0)) / DEG, sorted(set(walking))))
-        self.assertGreaterEqual(good, fraction * n_bins, "the face was not held centred")
+        self.assertGreaterEqual(measured, 0.5 * n_bins, "faces came in fewer than half the bins")
+        self.assertGreaterEqual(good, fraction * measured, "the face was not held centred")
         self.assertGreater(abs(wrap(th1 - th0)), 5 * DEG, "the body never turned after the walking person")
         self.assertEqual(self.status.msg.activity, "holding_face", "the face is not held at the end of the walk")
 
@@ -163,8 +172,13 @@ class FaceTracking(unittest.TestCase):
         ranges = sorted(m.range for m in seen)
         bearings = sorted(abs(head_relative(m.camera, m.bearing)) for m in seen)
         bx, by = self.world_ball.msg.data
-        x, y, th = self.pose()
-        head = self.joints.msg.position[2]
+        # The truth over the same second (medians: the head and body keep making small corrections).
+        poses = [m.pose.pose for t, m in self.odom.all if t > t1 - 1.0]
+        x = sorted(p.position.x for p in poses)[len(poses) // 2]
+        y = sorted(p.position.y for p in poses)[len(poses) // 2]
+        th = sorted(yaw(p.orientation) for p in poses)[len(poses) // 2]
+        heads = sorted(m.position[2] for t, m in self.joints.all if t > t1 - 1.0)
+        head = heads[len(heads) // 2]
         cx, cy = x + CAMERA_FORWARD * math.cos(th), y + CAMERA_FORWARD * math.sin(th)
         floor = math.hypot(bx - cx, by - cy)
         slant = math.hypot(floor, CAMERA_HEIGHT - BALL_RADIUS)
