@@ -172,7 +172,7 @@ if $VISION; then
     </node>
     <node pkg="miro_rl" type="mock_cameras" name="mock_cameras">
       <rosparam file="\$(find miro_rl)/config/mock_cameras.yaml" command="load"/>
-      <rosparam param="personas">[\$(find miro_rl)/config/persona_alice.yaml]</rosparam>
+      <rosparam param="personas" subst_value="true">[\$(find miro_rl)/config/persona_alice.yaml]</rosparam>
       <param name="face_dir" value="$MIRO_RL_TEST_IMAGES"/>
     </node>
   </group>
