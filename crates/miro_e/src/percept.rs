@@ -6,7 +6,7 @@
 //! turns it into the body frame.
 
 use serde::{Deserialize, Serialize};
-use strum::{EnumIter, EnumString, IntoStaticStr};
+
 use thiserror::Error;
 
 /// Each camera looks out 27 degrees to its side of the head's axis (the spec's "27 degrees
@@ -15,25 +15,21 @@ pub const CAMERA_DIVERGENCE: f64 = 27.0 * std::f64::consts::PI / 180.0;
 /// Half the cameras' horizontal field of view, radians (60.6 degrees, the MDK's constants).
 pub const CAMERA_HALF_FOV: f64 = 60.6 * std::f64::consts::PI / 180.0;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, IntoStaticStr, EnumString, EnumIter)]
-#[serde(rename_all = "snake_case")]
-#[strum(serialize_all = "snake_case")]
-pub enum Camera {
-    Left,
-    Right,
+/// The cameras are named in the shared vocabulary (`miro_rl_core::vocab`); their geometry is here.
+pub use miro_rl_core::vocab::Camera;
+
+/// Where a camera's axis points relative to the head's axis.
+pub trait CameraAxis {
+    /// Radians, + left.
+    fn offset(self) -> f64;
 }
 
-impl Camera {
-    /// Where the camera's axis points relative to the head's axis, radians (+ left).
-    pub fn offset(self) -> f64 {
+impl CameraAxis for Camera {
+    fn offset(self) -> f64 {
         match self {
             Camera::Left => CAMERA_DIVERGENCE,
             Camera::Right => -CAMERA_DIVERGENCE,
         }
-    }
-
-    pub fn label(self) -> &'static str {
-        self.into()
     }
 }
 

@@ -14,8 +14,8 @@ use serde::{Deserialize, Serialize};
 use crate::behaviour::{Command, Pose};
 use crate::limits::{clamp_joints, clip_velocity, JOINT_DEFAULT};
 use crate::percept::{
-    wrap, BallPercept, Camera, CliffReading, FacePercept, JointReading, OdomReading, SonarReading, SoundPercept,
-    CAMERA_HALF_FOV, SONAR_MAX,
+    wrap, BallPercept, Camera, CameraAxis, CliffReading, FacePercept, JointReading, OdomReading, SonarReading,
+    SoundPercept, CAMERA_HALF_FOV, SONAR_MAX,
 };
 
 /// A moving point: a ball on the floor or a person's face.

@@ -15,6 +15,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::behaviour::Pose;
+use crate::percept::CameraAxis;
 pub use crate::percept::{Camera, CAMERA_DIVERGENCE};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;

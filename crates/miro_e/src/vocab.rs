@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 use strum::{EnumIter, EnumString, IntoStaticStr};
 
-pub use miro_rl_core::vocab::{EnergyAction, EngageAction, Feed, Mode, MotionState, UnknownWord, Vocab, GUEST};
+pub use miro_rl_core::vocab::{Camera, EnergyAction, EngageAction, Feed, Mode, MotionState, UnknownWord, Vocab, GUEST};
 
 pub use crate::behaviour::Behaviour;
 pub use crate::controller::{Activity, Failure, Success};

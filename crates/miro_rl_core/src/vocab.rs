@@ -220,6 +220,47 @@ impl Feed {
     }
 }
 
+/// MiRo-E's two eye cameras (`Ball.camera`, `Faces.camera`).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    EnumString,
+    IntoStaticStr,
+    Display,
+    EnumIter,
+)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum Camera {
+    Left,
+    Right,
+}
+
+impl Camera {
+    pub const ALL: [Camera; 2] = [Camera::Left, Camera::Right];
+
+    pub fn label(self) -> &'static str {
+        self.into()
+    }
+
+    /// The camera's optical frame in MiRo-E's TF tree: the `frame_id` of its images and percepts.
+    pub fn optical_frame(self) -> &'static str {
+        match self {
+            Camera::Left => "head_caml_optical",
+            Camera::Right => "head_camr_optical",
+        }
+    }
+}
+
+vocab!(Camera, "camera");
 vocab!(Mode, "energy mode");
 vocab!(EnergyAction, "energy action");
 vocab!(MotionState, "motion state");

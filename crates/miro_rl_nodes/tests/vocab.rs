@@ -11,6 +11,7 @@ use miro_e::vocab::{
     Activity, Behaviour, EnergyAction, EngageAction, Failure, Feed, Mode, MotionState, SafetyKind, SafetyStale,
     StatusEvent, Success, TouchEvent, Vocab, GUEST,
 };
+use miro_rl_core::vocab::Camera;
 use miro_rl_nodes::msgs::miro_rl_msgs as m;
 use rosrust::Message;
 
@@ -109,8 +110,8 @@ fn every_vocabulary_matches_its_message_constants_both_ways() {
     check::<m::Person>(&[guest()]);
     check::<m::Face>(&[guest()]);
     // Messages that carry no vocabulary have no string constants.
-    check::<m::Ball>(&[]);
-    check::<m::Faces>(&[]);
+    check::<m::Ball>(&[words::<Camera>("CAMERA_")]);
+    check::<m::Faces>(&[words::<Camera>("CAMERA_")]);
     check::<m::Sound>(&[]);
     check::<m::AudioLevel>(&[]);
     check::<m::VisionStatus>(&[]);
@@ -128,6 +129,7 @@ fn the_generated_types_carry_the_constants_as_associated_consts() {
     assert_eq!(m::BehaviourStatus::OUTCOME_DOCK_BLOCKED, <&str>::from(Failure::DockBlocked));
     assert_eq!(m::Person::GUEST, GUEST);
     assert_eq!(m::Face::GUEST, GUEST);
+    assert_eq!(m::Faces::CAMERA_RIGHT, Camera::Right.label());
 }
 
 #[test]

@@ -20,22 +20,8 @@ use crate::face::{DetectorConfig, Embedding, EncodeError, FaceBox, FaceDetect, F
 use crate::gallery::{Gallery, GalleryError};
 use crate::track::{TrackConfig, Tracker, Vote};
 
-/// MiRo-E's two eye cameras.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Camera {
-    Left,
-    Right,
-}
-
-impl Camera {
-    pub fn label(self) -> &'static str {
-        match self {
-            Camera::Left => "left",
-            Camera::Right => "right",
-        }
-    }
-}
+/// MiRo-E's two eye cameras, named in the shared vocabulary.
+pub use miro_rl_core::vocab::Camera;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

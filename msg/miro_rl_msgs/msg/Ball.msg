@@ -1,6 +1,8 @@
 # The ball in one camera frame (published for every processed frame, seen or not).
 Header header              # stamp of the camera frame; frame_id the camera's optical frame
-string camera              # "left" or "right"
+string camera              # CAMERA_LEFT or CAMERA_RIGHT
+string CAMERA_LEFT=left
+string CAMERA_RIGHT=right
 bool seen
 float32[2] centre          # pixels of the full frame
 float32 radius             # pixels

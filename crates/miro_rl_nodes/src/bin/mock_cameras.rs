@@ -140,12 +140,12 @@ fn main() {
             (
                 Camera::Left,
                 Topic::<sensor_msgs::CompressedImage>::new("sensors/caml/compressed", 2)?,
-                "head_caml_optical",
+                Camera::Left.optical_frame(),
             ),
             (
                 Camera::Right,
                 Topic::<sensor_msgs::CompressedImage>::new("sensors/camr/compressed", 2)?,
-                "head_camr_optical",
+                Camera::Right.optical_frame(),
             ),
         ];
         let model = CameraModel::miro_e(width, height);

@@ -98,10 +98,7 @@ fn stamp_secs(t: rosrust::Time) -> f64 {
 }
 
 fn header(stamp: f64, camera: Camera) -> std_msgs::Header {
-    let frame_id = match camera {
-        Camera::Left => "head_caml_optical",
-        Camera::Right => "head_camr_optical",
-    };
+    let frame_id = camera.optical_frame();
     std_msgs::Header {
         seq: 0,
         stamp: rosrust::Time::from_nanos((stamp.max(0.0) * 1e9) as i64),
