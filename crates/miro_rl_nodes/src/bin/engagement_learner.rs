@@ -7,7 +7,7 @@
 //!
 //! Time: the learner runs on ROS time (`/use_sim_time` honoured). Each input is handed to it at
 //! its header stamp (the arrival time when the stamp is 0), in stamp order across the three
-//! topics, once ROS time has passed the stamp by `~reorder_window` (default 0.3 s); a deadline
+//! topics, once ROS time has passed the stamp by `~reorder_window` (default 0.1 s); a deadline
 //! is handed on as a tick at the deadline itself, in the same order. So what it decides depends
 //! only on the stamped inputs, not on which subscriber thread ran first, and a `rosbag play
 //! --clock` of a trial gives the same actions and tables. Saves run on the monotonic clock.
@@ -326,7 +326,7 @@ fn start() -> Result<(), StartError> {
     let seed = common::seed()?;
     let save_period: f64 = param("~save_period", 60.0)?;
     let status_rate: f64 = param("~status_rate", 1.0)?;
-    let window: f64 = param("~reorder_window", 0.3)?;
+    let window: f64 = param("~reorder_window", 0.1)?;
     if !(0.0..=5.0).contains(&window) {
         let problem = format!("{window} is outside [0, 5] seconds");
         return Err(common::NodeError::BadParam { name: common::resolved("~reorder_window"), problem }.into());
