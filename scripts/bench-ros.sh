@@ -267,4 +267,7 @@ if [ -n "$camera_cpu" ]; then
   echo "target: miro_bridge < 5 % of one core (camera): $camera_cpu % -> $(verdict "$camera_cpu" 5)"
   echo "pi3b+: miro_bridge (camera) about $(awk -v c="$camera_cpu" 'BEGIN { printf "%.0f-%.0f", 10 * c, 20 * c }') % of one Cortex-A53 core (10-20x this box)"
 fi
-echo "target: p99 pat->action < 5 ms (loopback):    $p99 ms -> $(verdict "$p99" 5)"
+# The engagement learner takes its inputs in stamp order once ROS time has passed them by
+# ~reorder_window (default 0.1 s, for exact replay): the pat's reward waits that long.
+window_ms="$(awk -v w="${BENCH_REORDER_WINDOW:-0.1}" 'BEGIN { print 1000 * w }')"
+echo "target: p99 pat->action < reorder window + 5 ms (loopback): $p99 ms -> $(verdict "$p99" "$((window_ms + 5))")"
