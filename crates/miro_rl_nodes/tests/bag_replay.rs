@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 use std::process::Child;
 use std::time::{Duration, Instant};
 
-use faults::{poll, signal, yaml_value, Core, Env, Node, RawSub};
+use faults::{merge, poll, signal, st, yaml_value, Core, Env, Node, RawSub};
 use miro_rl_nodes::msgs::miro_rl_msgs::{EnergyDecision, EngagementAction};
 use miro_rl_nodes::supervise::xmlrpc::Value;
 
@@ -56,26 +56,6 @@ const OUTPUTS: [&str; 4] = ["engagement/action", "energy/status", "engagement/st
 
 fn repo(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-}
-
-fn st(pairs: Vec<(&str, Value)>) -> Value {
-    Value::Struct(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
-}
-
-fn merge(a: Value, b: Value) -> Value {
-    match (a, b) {
-        (Value::Struct(mut a), Value::Struct(b)) => {
-            for (k, v) in b {
-                let merged = match a.remove(&k) {
-                    Some(old) => merge(old, v),
-                    None => v,
-                };
-                a.insert(k, merged);
-            }
-            Value::Struct(a)
-        }
-        (_, b) => b,
-    }
 }
 
 fn full(t: &str) -> String {

@@ -21,7 +21,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use faults::{median, poll, yaml_value, Core, Env, Node, RawSub};
+use faults::{median, merge, poll, st, yaml_value, Core, Env, Node, RawSub};
 use miro_rl_core::energy;
 use miro_rl_core::table_file::TableKind;
 use miro_rl_nodes::msgs::geometry_msgs::TwistStamped;
@@ -45,26 +45,6 @@ const BEHAVIOUR: &str = "/miro/behaviour/status";
 
 fn config(file: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config").join(file)
-}
-
-fn st(pairs: Vec<(&str, Value)>) -> Value {
-    Value::Struct(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
-}
-
-fn merge(a: Value, b: Value) -> Value {
-    match (a, b) {
-        (Value::Struct(mut a), Value::Struct(b)) => {
-            for (k, v) in b {
-                let merged = match a.remove(&k) {
-                    Some(old) => merge(old, v),
-                    None => v,
-                };
-                a.insert(k, merged);
-            }
-            Value::Struct(a)
-        }
-        (_, b) => b,
-    }
 }
 
 /// What roslaunch would put on the master for mock.launch (configs loaded into each node's

@@ -304,6 +304,28 @@ impl Drop for Node {
 }
 
 /// A YAML file as an XML-RPC value, as `<rosparam command="load">` puts it on the master.
+/// A parameter struct from key/value pairs.
+pub fn st(pairs: Vec<(&str, Value)>) -> Value {
+    Value::Struct(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+}
+
+/// `b` laid over `a`: structs merged key by key, anything else replaced (as rosparam load does).
+pub fn merge(a: Value, b: Value) -> Value {
+    match (a, b) {
+        (Value::Struct(mut a), Value::Struct(b)) => {
+            for (k, v) in b {
+                let merged = match a.remove(&k) {
+                    Some(old) => merge(old, v),
+                    None => v,
+                };
+                a.insert(k, merged);
+            }
+            Value::Struct(a)
+        }
+        (_, b) => b,
+    }
+}
+
 pub fn yaml_value(path: &Path) -> Value {
     let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let y: serde_yaml::Value = serde_yaml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
