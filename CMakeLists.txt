@@ -23,8 +23,10 @@ if(NOT MIRO_RL_CARGO)
   message(FATAL_ERROR "miro_rl: cargo not found (install a Rust toolchain, e.g. with rustup)")
 endif()
 
-# The repository itself, not the link to it in src/.
-get_filename_component(_repo "${CMAKE_CURRENT_SOURCE_DIR}" REALPATH)
+# The repository itself, also when src/miro_rl is a folder of links to its parts (the same paths
+# as scripts/build.sh's, so cargo reuses that build instead of rebuilding everything).
+get_filename_component(_repo "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml" REALPATH)
+get_filename_component(_repo "${_repo}" DIRECTORY)
 if(NOT "$ENV{CARGO_TARGET_DIR}" STREQUAL "")
   get_filename_component(_target "$ENV{CARGO_TARGET_DIR}" ABSOLUTE BASE_DIR "${_repo}")
 else()

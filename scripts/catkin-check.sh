@@ -70,7 +70,12 @@ export PYTHONPATH="$(without_prefix "$orig_pp")"
 unset MIRO_RL_PREFIX MIRO_RL_MODELS
 ws="$tmp/ws"
 mkdir -p "$ws/src"
-ln -s "$root" "$ws/src/miro_rl"
+# The repository's parts but target/: roslaunch walks the package's source folder for launch files,
+# and scripts/build.sh's prefix under target/ links back to launch/ (a second copy of each).
+mkdir "$ws/src/miro_rl"
+for f in "$root"/*; do
+  [ "$(basename "$f")" = target ] || ln -s "$f" "$ws/src/miro_rl/"
+done
 ln -s "$root/msg/miro_rl_msgs" "$ws/src/miro_rl_msgs"
 ln -s "$root/msg/miro2_msg" "$ws/src/miro2_msg"
 (cd "$ws" && CARGO_TARGET_DIR="$target" catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 \
