@@ -11,6 +11,7 @@
 //! - [`freshness`]: the age of every input a node depends on; stale, recovered.
 //! - [`config`]: config errors that name their key.
 //! - [`error`]: how an error is printed with its causes.
+//! - [`time`]: the two clocks, robot (ROS) time and wall time, as two types.
 
 pub mod config;
 pub mod energy;
@@ -21,6 +22,7 @@ pub mod persona;
 pub mod policy;
 pub mod qtable;
 pub mod table_file;
+pub mod time;
 pub mod vocab;
 
 pub use config::{ConfigError, Validate};

@@ -39,6 +39,7 @@ use std::time::{Duration, Instant};
 
 use miro_rl_core::config::{ConfigError, Validate};
 use miro_rl_core::error::Chain;
+use miro_rl_core::time::{Clocked, RosTime, WallTime};
 use serde::de::DeserializeOwned;
 
 /// Why a node cannot start; [`run`] prints it with its causes.
@@ -61,7 +62,7 @@ pub enum NodeError {
     Config { file: Option<String>, name: String, source: Box<dyn Error> },
     #[error("cannot create data folder {}", path.display())]
     DataDir { path: PathBuf, source: std::io::Error },
-    #[error("cannot advertise {topic}")]
+    #[error("cannot advertise or subscribe to {topic}")]
     Advertise { topic: String, source: Box<dyn Error> },
 }
 
@@ -161,6 +162,52 @@ pub fn config_section<T: DeserializeOwned + Validate + Default>(name: &str, key:
     Ok(value)
 }
 
+/// Keys of a node's private namespace that are about the params rather than params of the node:
+/// `config_file` (the YAML file a launch file loaded them from, named in errors).
+pub const META_PARAMS: [&str; 1] = ["config_file"];
+
+/// A node's whole private namespace (`~`) as its one parameter struct `T`: one serde struct per
+/// node (`#[serde(default, deny_unknown_fields)]`, its `Default` the one place its defaults are
+/// written, [`Validate`] for ranges), read in one go. An unknown key, a wrong type or a refused
+/// value is an error naming the param (`/miro/battery_learner/energy/learning/discount`) and,
+/// when the launch file passes `~config_file`, the file; nothing is clamped or dropped silently.
+pub fn node_params<T: DeserializeOwned + Validate + Default>() -> Result<T, NodeError> {
+    let file: String = param("~config_file", String::new())?;
+    let node = rosrust::name();
+    let value: Option<serde_yaml::Value> = match rosrust::param(&node) {
+        Some(p) if is_set(&p) => {
+            Some(p.get::<serde_yaml::Value>().map_err(|e| NodeError::Param { name: node.clone(), source: e.into() })?)
+        }
+        _ => None,
+    };
+    parse_params(value, &node, Some(file).filter(|f| !f.is_empty()))
+}
+
+/// [`node_params`] without the master: `value` is the private namespace as read (`None`: nothing
+/// set), `node` the node's full name (for the key in errors), `file` the config file, if known.
+pub fn parse_params<T: DeserializeOwned + Validate + Default>(
+    value: Option<serde_yaml::Value>,
+    node: &str,
+    file: Option<String>,
+) -> Result<T, NodeError> {
+    let fail = |e: ConfigError| NodeError::Config {
+        file: file.clone(),
+        name: if e.key.is_empty() { node.to_string() } else { format!("{node}/{}", e.key.replace('.', "/")) },
+        source: e.problem.into(),
+    };
+    let mut value = match value {
+        None => return T::default().validate("").map(|_| T::default()).map_err(fail),
+        Some(v) => v,
+    };
+    if let serde_yaml::Value::Mapping(m) = &mut value {
+        for k in META_PARAMS {
+            m.remove(k);
+        }
+    }
+    let text = serde_yaml::to_string(&value).map_err(|e| fail(ConfigError::new("", e.to_string())))?;
+    miro_rl_core::config::from_yaml::<T>(&text, "").map_err(fail)
+}
+
 /// `~robot`, else `$MIRO_ROBOT_NAME`, else `miro`.
 pub fn robot_name() -> Result<String, NodeError> {
     let env = std::env::var("MIRO_ROBOT_NAME").ok().filter(|s| !s.is_empty()).unwrap_or_else(|| "miro".into());
@@ -243,6 +290,31 @@ pub fn header_now(frame_id: &str) -> crate::msgs::std_msgs::Header {
     crate::msgs::std_msgs::Header { stamp: rosrust::now(), frame_id: frame_id.into(), ..Default::default() }
 }
 
+// ---- Typed time (miro_rl_core::time): the forms new code uses. The f64 forms above are being
+// retired node by node; once no node uses them they go.
+
+/// ROS time now ([`RosTime`]): the system clock, or `/clock` under `/use_sim_time`.
+pub fn ros_time() -> RosTime {
+    RosTime::from_secs(rosrust::now().seconds())
+}
+
+/// The time of an input ([`RosTime`]): its header `stamp`, or ROS time now when the stamp is 0
+/// or more than [`MAX_AHEAD`] ahead of now (both warn, throttled). The one stamp guard of the
+/// suite: every node takes its inputs' times through it.
+pub fn input_stamp(stamp: rosrust::Time, what: &str) -> RosTime {
+    RosTime::from_secs(input_time(stamp, what))
+}
+
+/// A [`RosTime`] as a header stamp (times before 0 are 0).
+pub fn ros_stamp(t: RosTime) -> rosrust::Time {
+    stamp(t.secs())
+}
+
+/// A header stamped `t` in frame `frame_id` (empty: none applies).
+pub fn header(t: RosTime, frame_id: &str) -> crate::msgs::std_msgs::Header {
+    header_at(t.secs(), frame_id)
+}
+
 /// The longest a [`Shared::wait_until`] sleeps on a deadline in ROS time before it looks at the
 /// clock again, under sim time (`/clock` may run at any rate, or stand still).
 pub const SIM_SLICE: Duration = Duration::from_millis(20);
@@ -266,6 +338,16 @@ impl Clock {
     /// The instant at clock time `t`.
     pub fn instant(&self, t: f64) -> Instant {
         self.0 + Duration::from_secs_f64(t.max(0.0))
+    }
+
+    /// Now, as a [`WallTime`].
+    pub fn wall(&self) -> WallTime {
+        WallTime::from_secs(self.now())
+    }
+
+    /// The instant at wall time `t`.
+    pub fn instant_at(&self, t: WallTime) -> Instant {
+        self.instant(t.secs())
     }
 }
 
@@ -325,6 +407,38 @@ impl Every {
     }
 }
 
+/// Something done every `period` seconds on one clock ([`RosTime`] or [`WallTime`]; 0 or
+/// less: never): saves, status reports. The typed form of [`Every`].
+#[derive(Debug)]
+pub struct Periodic<C: Clocked> {
+    period: f64,
+    last: Option<C>,
+    start: C,
+}
+
+impl<C: Clocked> Periodic<C> {
+    /// The first one is due `period` after `start`.
+    pub fn new(period: f64, start: C) -> Self {
+        Periodic { period, last: None, start }
+    }
+
+    /// True (and the period starts over) when one is due at `now`.
+    pub fn due(&mut self, now: C) -> bool {
+        let last = self.last.unwrap_or(self.start);
+        if self.period > 0.0 && now - last >= self.period {
+            self.last = Some(now);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// When the next one is due.
+    pub fn next(&self) -> Option<C> {
+        (self.period > 0.0).then(|| self.last.unwrap_or(self.start) + self.period)
+    }
+}
+
 /// A node's state, shared by its callbacks and its main loop, with a condition variable the
 /// main loop sleeps on until it is woken or its next deadline comes.
 pub struct Shared<T>(Arc<(Mutex<T>, Condvar)>);
@@ -381,6 +495,17 @@ impl<T> Shared<T> {
         }
     }
 
+    /// [`Self::wait_until`] on typed deadlines: ROS time `ros`, wall time `wall` on `clock`.
+    pub fn wait_for<'a>(
+        &'a self,
+        guard: MutexGuard<'a, T>,
+        ros: Option<RosTime>,
+        wall: Option<WallTime>,
+        clock: &Clock,
+    ) -> MutexGuard<'a, T> {
+        self.wait_until(guard, ros.map(RosTime::secs), wall.map(|t| clock.instant_at(t)))
+    }
+
     /// Wakes the main loop when rosrust shuts down (SIGINT, `rosnode kill`), so a loop that
     /// sleeps until its next deadline still stops at once.
     pub fn wake_on_shutdown(&self)
@@ -415,6 +540,14 @@ impl<T: rosrust::Message> Topic<T> {
         Ok(Topic { publisher, name: name.to_string(), failures: AtomicU64::new(0) })
     }
 
+    /// The publisher of a declared topic (`crate::iface::topics`), latched when it says so;
+    /// `robot` places MiRo-E's own topics under `/<robot>/`.
+    pub fn declared(spec: &crate::iface::Spec<T>, robot: &str, queue: usize) -> Result<Self, NodeError> {
+        let mut t = Self::new(&spec.resolve(robot), queue)?;
+        t.publisher.set_latching(spec.latched);
+        Ok(t)
+    }
+
     /// A latched topic: a subscriber that connects later gets the last message at once.
     pub fn latched(name: &str) -> Result<Self, NodeError> {
         let mut t = Self::new(name, 10)?;
@@ -435,6 +568,19 @@ impl<T: rosrust::Message> Topic<T> {
             }
         }
     }
+}
+
+/// Subscribes to a declared topic (`crate::iface::topics`); `robot` places MiRo-E's own topics
+/// under `/<robot>/`.
+pub fn subscribe<T: rosrust::Message>(
+    spec: &crate::iface::Spec<T>,
+    robot: &str,
+    queue: usize,
+    callback: impl Fn(T) + Send + 'static,
+) -> Result<rosrust::Subscriber, NodeError> {
+    let name = spec.resolve(robot);
+    rosrust::subscribe(&name, queue, callback)
+        .map_err(|e| NodeError::Advertise { topic: name.clone(), source: Box::new(e) })
 }
 
 /// Inputs a node refused: counted (the count goes into its status) and warned about, at most

@@ -2,6 +2,7 @@
 //! params and services to the sans-IO cores (`miro_rl_core`, `miro_e`); what they share is here.
 
 pub mod common;
+pub mod iface;
 pub mod msgs;
 pub mod reorder;
 pub mod supervise;

@@ -4,6 +4,7 @@
 rosrust::rosmsg_include!(
     miro2_msg / BatteryState,
     miro2_msg / sensors_package,
+    miro_rl_msgs / BatteryVoltage,
     miro_rl_msgs / EnergyDecision,
     miro_rl_msgs / EnergyStatus,
     miro_rl_msgs / EngagementAction,

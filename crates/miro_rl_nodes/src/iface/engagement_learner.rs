@@ -1,0 +1,1 @@
+//! The engagement_learner node's interface: its parameter struct and the topics and services it uses.

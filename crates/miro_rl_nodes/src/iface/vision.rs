@@ -1,0 +1,1 @@
+//! The vision node's interface: its parameter struct and the topics and services it uses.
