@@ -88,16 +88,21 @@ if [ -x "$LIB/vision" ] && [ -x "$LIB/mock_cameras" ]; then
 fi
 LOAD0="$(cut -d' ' -f1-3 /proc/loadavg)" # other work on the machine skews the figures: say so
 
+# suite_include NAME=VALUE...: suite.launch for robot `miro`, with these args, for a launch file.
+suite_include() {
+  local kv
+  echo '    <include file="$(find miro_rl)/launch/suite.launch">'
+  echo '      <arg name="robot" value="miro"/>'
+  for kv in "$@"; do echo "      <arg name=\"${kv%%=*}\" value=\"${kv#*=}\"/>"; done
+  echo '    </include>'
+}
+
 # Phase 1, idle: the suite for robot `miro` with no mock (no sensor input, no persons), and a
 # mock_miro of its own (robot `idle_mock`, no users) that nobody subscribes to.
 cat > "$WORK/idle.launch" <<EOF
 <launch>
   <group ns="miro">
-    <include file="\$(find miro_rl)/launch/suite.launch">
-      <arg name="robot" value="miro"/>
-      <arg name="run_vision" value="$VISION"/>
-      <arg name="data_dir" value="$WORK/data_idle"/>
-    </include>
+$(suite_include run_vision="$VISION" data_dir="$WORK/data_idle")
   </group>
   <group ns="idle_mock">
     <node pkg="miro_rl" type="mock_miro" name="mock_miro"><param name="robot" value="idle_mock"/></node>
@@ -153,12 +158,7 @@ if $VISION; then
   cat > "$WORK/camera.launch" <<EOF
 <launch>
   <group ns="miro">
-    <include file="\$(find miro_rl)/launch/suite.launch">
-      <arg name="robot" value="miro"/>
-      <arg name="run_learners" value="false"/>
-      <arg name="data_dir" value="$WORK/data_camera"/>
-      <arg name="gallery" value="$GALLERY"/>
-    </include>
+$(suite_include run_learners=false data_dir="$WORK/data_camera" gallery="$GALLERY")
     <param name="vision/max_rate" value="15.0"/>
     <param name="miro_bridge/action_timeout" value="600.0"/>
     <param name="miro_bridge/controller/ball/approach_distance" value="0.4"/>

@@ -27,10 +27,12 @@ pub struct RawCli {
 #[derive(Debug, Subcommand)]
 pub enum RawCommand {
     /// Train the energy level in its simulated environment and report the learned threshold.
+    /// The figure: Q(play) and Q(go to dock) against the battery level (the paper's Fig. 3).
     TrainEnergy(RawTrainEnergy),
     /// Train many seeds in parallel and report the distribution of the learned threshold.
     SweepEnergy(RawSweepEnergy),
     /// Run the engagement level against a synthetic user (a persona file).
+    /// The figure: each action's probability across episodes, per motion state (the paper's Fig. 4).
     SimulateEngagement(RawSimulateEngagement),
     /// Print a table file readably (the file is only read).
     Inspect(RawInspect),
@@ -45,23 +47,30 @@ pub enum RawCommand {
     Ball(crate::commands::ball::RawBall),
 }
 
+/// What a training command takes and leaves besides its inputs (train-energy, simulate-engagement).
 #[derive(Debug, clap::Args)]
-pub struct RawTrainEnergy {
-    /// Energy config file (top-level key `energy:`); default: the built-in paper defaults.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
+pub struct RawRun {
     /// Seed of the random number generator (Xoshiro256++).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Save the learned table to this file (YAML).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Draw Q(play) and Q(go to dock) against the battery level (the paper's Fig. 3); .svg or .png.
+    /// Draw the command's figure (see above); .svg or .png.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
     /// Print one JSON object on stdout instead of the readable report.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct RawTrainEnergy {
+    /// Energy config file (top-level key `energy:`); default: the built-in paper defaults.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: RawRun,
 }
 
 #[derive(Debug, clap::Args)]
@@ -95,18 +104,8 @@ pub struct RawSimulateEngagement {
     #[arg(long, value_name = "N", default_value_t = 20,
           value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     pub episodes: u32,
-    /// Seed of the random number generator (Xoshiro256++).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Save the persona's learned table to this file (YAML).
-    #[arg(long, value_name = "FILE")]
-    pub out: Option<PathBuf>,
-    /// Draw each action's probability across episodes, per motion state (the paper's Fig. 4); .svg or .png.
-    #[arg(long, value_name = "FILE")]
-    pub plot: Option<PathBuf>,
-    /// Print one JSON object on stdout instead of the readable report.
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub run: RawRun,
 }
 
 #[derive(Debug, clap::Args)]
@@ -150,13 +149,27 @@ impl PlotTarget {
     }
 }
 
+/// A training command's seed and outputs, checked.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct TrainEnergy {
-    pub config: Option<PathBuf>,
+pub struct Run {
     pub seed: u64,
+    /// Where to save the learned table.
     pub out: Option<PathBuf>,
     pub plot: Option<PlotTarget>,
     pub json: bool,
+}
+
+impl Run {
+    fn from_raw(r: RawRun) -> Result<Run> {
+        let plot = r.plot.as_deref().map(PlotTarget::from_path).transpose()?;
+        Ok(Run { seed: r.seed, out: r.out, plot, json: r.json })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TrainEnergy {
+    pub config: Option<PathBuf>,
+    pub run: Run,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -173,10 +186,7 @@ pub struct SimulateEngagement {
     pub persona: PathBuf,
     pub config: Option<PathBuf>,
     pub episodes: u32,
-    pub seed: u64,
-    pub out: Option<PathBuf>,
-    pub plot: Option<PlotTarget>,
-    pub json: bool,
+    pub run: Run,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -216,13 +226,9 @@ impl Args {
     /// Checks what clap cannot: plot file extensions, seed ranges.
     pub fn from_raw(raw: RawCommand) -> Result<Args> {
         Ok(match raw {
-            RawCommand::TrainEnergy(r) => Args::TrainEnergy(TrainEnergy {
-                plot: r.plot.as_deref().map(PlotTarget::from_path).transpose()?,
-                config: r.config,
-                seed: r.seed,
-                out: r.out,
-                json: r.json,
-            }),
+            RawCommand::TrainEnergy(r) => {
+                Args::TrainEnergy(TrainEnergy { config: r.config, run: Run::from_raw(r.run)? })
+            }
             RawCommand::SweepEnergy(r) => {
                 if r.first_seed.checked_add(r.seeds - 1).is_none() {
                     return Err(CliError::usage(format!(
@@ -245,13 +251,10 @@ impl Args {
                 })
             }
             RawCommand::SimulateEngagement(r) => Args::SimulateEngagement(SimulateEngagement {
-                plot: r.plot.as_deref().map(PlotTarget::from_path).transpose()?,
                 persona: r.persona,
                 config: r.config,
                 episodes: r.episodes,
-                seed: r.seed,
-                out: r.out,
-                json: r.json,
+                run: Run::from_raw(r.run)?,
             }),
             RawCommand::Inspect(r) => Args::Inspect(Inspect { table: r.table, json: r.json }),
             RawCommand::Sound(r) => Args::Sound(crate::commands::sound::SoundArgs::from_raw(r)?),
@@ -273,10 +276,10 @@ mod tests {
     fn defaults() {
         assert_eq!(
             parse("train-energy").unwrap(),
-            Args::TrainEnergy(TrainEnergy { config: None, seed: 0, out: None, plot: None, json: false })
+            Args::TrainEnergy(TrainEnergy { config: None, run: Run { seed: 0, out: None, plot: None, json: false } })
         );
         match parse("simulate-engagement --persona p.yaml").unwrap() {
-            Args::SimulateEngagement(s) => assert_eq!((s.episodes, s.seed), (20, 0)),
+            Args::SimulateEngagement(s) => assert_eq!((s.episodes, s.run.seed), (20, 0)),
             other => panic!("{other:?}"),
         }
     }
@@ -284,7 +287,7 @@ mod tests {
     #[test]
     fn plot_extension_picks_the_format() {
         match parse("train-energy --plot Q.PNG").unwrap() {
-            Args::TrainEnergy(t) => assert_eq!(t.plot.unwrap().format, PlotFormat::Png),
+            Args::TrainEnergy(t) => assert_eq!(t.run.plot.unwrap().format, PlotFormat::Png),
             other => panic!("{other:?}"),
         }
         let e = parse("train-energy --plot q.pdf").unwrap_err();

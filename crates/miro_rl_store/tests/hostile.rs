@@ -9,7 +9,7 @@
 //! embeddings bit for bit as saved); a save of something a load would refuse writes nothing.
 //! (Config files: `hostile_configs.rs`.)
 //!
-//! Budget: fixed case counts per test and a fixed seed (see `config()`), no failure files.
+//! Budget: fixed case counts per test and a fixed seed (`SEED`), no failure files.
 
 use std::fs;
 use std::path::Path;
@@ -23,20 +23,10 @@ use miro_rl_store::{load_table, read_table_file, save_table, StoreError};
 use miro_vision::face::{Embedding, Metric, ModelInfo};
 use miro_vision::gallery::Gallery;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
 
-/// A fixed seed, so CI runs the same cases every time; `PROPTEST_RNG_SEED` / `PROPTEST_CASES`
-/// override it for a longer hunt. No failure persistence: a found case becomes a named test.
-fn config(cases: u32) -> Config {
-    let mut c = Config { cases, failure_persistence: None, ..Config::default() };
-    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
-        c.rng_seed = RngSeed::Fixed(0x6d69_726f_5f72_6c05);
-    }
-    if let Some(n) = std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()) {
-        c.cases = n;
-    }
-    c
-}
+/// This suite's seed for `miro_testkit::proptest_config` (fixed, no failure files; `PROPTEST_RNG_SEED`
+/// and `PROPTEST_CASES` override it for a longer hunt).
+const SEED: u64 = 0x6d69_726f_5f72_6c05;
 
 fn fnv(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3))
@@ -189,7 +179,7 @@ fn load_damaged<T, E>(dir: &Path, bytes: &[u8], load: impl FnOnce(&Path) -> Resu
 }
 
 proptest! {
-    #![proptest_config(config(800))]
+    #![proptest_config(miro_testkit::proptest_config(800, SEED))]
 
     #[test]
     fn damaged_table_files_are_refused_untouched_or_load_whole(d in damage(), engagement in any::<bool>()) {
@@ -270,7 +260,7 @@ fn bad() -> impl Strategy<Value = Bad> {
 }
 
 proptest! {
-    #![proptest_config(config(300))]
+    #![proptest_config(miro_testkit::proptest_config(300, SEED))]
 
     #[test]
     fn a_table_the_loader_would_refuse_is_never_saved(b in bad(), engagement in any::<bool>()) {

@@ -7,7 +7,7 @@
 //! and the key (the key of the value that was changed, where the error can know it); a number
 //! that is not finite is never accepted; the file is left byte for byte.
 //!
-//! Budget: `CASES` cases per section, a fixed seed (see `config()`), no failure files: a case
+//! Budget: `CASES` cases per section, a fixed seed (`SEED`), no failure files: a case
 //! that fails is reproduced by the seed and kept as a named test below.
 
 use std::fmt::Debug;
@@ -16,7 +16,6 @@ use std::path::Path;
 use miro_rl_core::config::{from_yaml, Validate};
 use miro_rl_store::{load_config, StoreError};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use serde_yaml::{Mapping, Value};
@@ -24,19 +23,9 @@ use serde_yaml::{Mapping, Value};
 /// Cases per config section (16 sections).
 const CASES: u32 = 192;
 
-/// A fixed seed, so CI runs the same cases every time (a failure reproduces on every run and on
-/// every machine); `PROPTEST_RNG_SEED` and `PROPTEST_CASES` override it for a longer hunt. No
-/// failure persistence: a found case becomes a named regression test in this file.
-fn config(cases: u32) -> Config {
-    let mut c = Config { cases, failure_persistence: None, ..Config::default() };
-    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
-        c.rng_seed = RngSeed::Fixed(0x6d69_726f_5f72_6c08);
-    }
-    if let Some(n) = std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()) {
-        c.cases = n;
-    }
-    c
-}
+/// This suite's seed for `miro_testkit::proptest_config` (fixed, no failure files; `PROPTEST_RNG_SEED`
+/// and `PROPTEST_CASES` override it for a longer hunt).
+const SEED: u64 = 0x6d69_726f_5f72_6c08;
 
 #[derive(Debug, Clone, PartialEq)]
 enum Seg {
@@ -297,7 +286,7 @@ macro_rules! hostile {
     ($($name:ident: $ty:ty = $base:expr;)*) => {
         $(
             proptest! {
-                #![proptest_config(config(CASES))]
+                #![proptest_config(miro_testkit::proptest_config(CASES, SEED))]
                 #[test]
                 fn $name(m in mutation()) {
                     let dir = tempfile::tempdir().unwrap();

@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 
-use super::{config_source, write_plot, Io};
+use super::{config_source, Io};
 use crate::args::TrainEnergy;
 use crate::error::Result;
 use crate::plot::{Chart, Figure, Marker, Series, VLine, COLORS};
@@ -209,17 +209,12 @@ impl EnergyReport {
 
 pub fn run(args: &TrainEnergy, io: &mut Io<'_>) -> Result<()> {
     let cfg = load_config(args.config.as_deref())?;
-    let trained = train(&cfg, args.seed);
-    let mut report = EnergyReport::new(&cfg, config_source(args.config.as_deref()), args.seed, &trained);
-    if let Some(out) = &args.out {
-        miro_rl_store::save_table(out, &EnergyReport::table_file(&cfg, args.seed, &trained))?;
-        report.out = Some(out.clone());
-    }
-    if let Some(plot) = &args.plot {
-        write_plot(plot, &report.figure(), io)?;
-        report.plot = Some(plot.path.clone());
-    }
-    io.report(args.json, &report, EnergyReport::to_text)
+    let run = &args.run;
+    let trained = train(&cfg, run.seed);
+    let mut report = EnergyReport::new(&cfg, config_source(args.config.as_deref()), run.seed, &trained);
+    report.out = run.save(|| EnergyReport::table_file(&cfg, run.seed, &trained))?;
+    report.plot = run.draw(|| report.figure(), io)?;
+    io.report(run.json, &report, EnergyReport::to_text)
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 
-use super::{config_source, write_plot, Io, Ordered};
+use super::{config_source, Io, Ordered};
 use crate::args::SimulateEngagement;
 use crate::error::{CliError, Result};
 use crate::plot::{Chart, Figure, LegendEntry, Marker, Series, COLORS};
@@ -292,26 +292,15 @@ pub fn table_file(cfg: &EngagementConfig, persona: &Persona, seed: u64, m: &Pers
 pub fn run(args: &SimulateEngagement, io: &mut Io<'_>) -> Result<()> {
     let persona: Persona = miro_rl_store::load_config(&args.persona)?;
     let cfg = load_config(args.config.as_deref())?;
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
+    let run = &args.run;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(run.seed);
     let (learner, records) = persona::simulate(&cfg, &persona, args.episodes, &mut rng);
     let model = learner
         .model(&persona.name)
         .ok_or_else(|| CliError::failure(format!("the learner has no model for {}", persona.name)))?;
-    let mut report = EngagementReport::new(
-        &persona,
-        &args.persona,
-        config_source(args.config.as_deref()),
-        args.seed,
-        model,
-        records,
-    );
-    if let Some(out) = &args.out {
-        miro_rl_store::save_table(out, &table_file(&cfg, &persona, args.seed, model))?;
-        report.out = Some(out.clone());
-    }
-    if let Some(plot) = &args.plot {
-        write_plot(plot, &report.figure(), io)?;
-        report.plot = Some(plot.path.clone());
-    }
-    io.report(args.json, &report, EngagementReport::to_text)
+    let mut report =
+        EngagementReport::new(&persona, &args.persona, config_source(args.config.as_deref()), run.seed, model, records);
+    report.out = run.save(|| table_file(&cfg, &persona, run.seed, model))?;
+    report.plot = run.draw(|| report.figure(), io)?;
+    io.report(run.json, &report, EngagementReport::to_text)
 }

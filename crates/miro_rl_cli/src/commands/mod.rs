@@ -11,11 +11,12 @@ pub mod sound;
 pub mod sweep;
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use miro_rl_core::table_file::TableFile;
 use serde::ser::{Serialize, SerializeMap, Serializer};
 
-use crate::args::{PlotFormat, PlotTarget};
+use crate::args::{PlotFormat, PlotTarget, Run};
 use crate::error::{CliError, Result};
 use crate::plot::Figure;
 
@@ -61,6 +62,22 @@ pub fn config_source(path: Option<&Path>) -> String {
     match path {
         Some(p) => p.display().to_string(),
         None => "built-in default".to_string(),
+    }
+}
+
+impl Run {
+    /// `--out`: saves the table `table()` makes there; where, for the report.
+    pub fn save(&self, table: impl FnOnce() -> TableFile) -> Result<Option<PathBuf>> {
+        let Some(out) = &self.out else { return Ok(None) };
+        miro_rl_store::save_table(out, &table())?;
+        Ok(Some(out.clone()))
+    }
+
+    /// `--plot`: draws the figure `figure()` makes there; where, for the report.
+    pub fn draw(&self, figure: impl FnOnce() -> Figure, io: &mut Io<'_>) -> Result<Option<PathBuf>> {
+        let Some(plot) = &self.plot else { return Ok(None) };
+        write_plot(plot, &figure(), io)?;
+        Ok(Some(plot.path.clone()))
     }
 }
 
