@@ -10,28 +10,12 @@ import unittest
 import rospy
 import rostest
 from geometry_msgs.msg import Pose2D
-from miro_rl_msgs.msg import BehaviourStatus, EngagementAction, MotionState, Sound
+from miro_rl_msgs.msg import BehaviourStatus, MotionState, Sound
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float32MultiArray, String
+from std_msgs.msg import Float32MultiArray
 
-from helpers import report, Latest, wait_for
-
-DEG = math.pi / 180.0
-
-
-def wrap(a):
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def pub(topic, cls, latch=False):
-    p = rospy.Publisher(topic, cls, queue_size=10, latch=latch)
-    wait_for(lambda: p.get_num_connections() > 0, 10)
-    return p
-
-
-def yaw(q):
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+from helpers import DEG, report, Actions, Latest, odom_pose, publisher as pub, wait_for, wrap
 
 
 class Behaviours(unittest.TestCase):
@@ -42,21 +26,16 @@ class Behaviours(unittest.TestCase):
         cls.odom = Latest("/miro/sensors/odom", Odometry)
         cls.joints = Latest("/miro/sensors/kinematic_joints", JointState)
         cls.sound = Latest("sound", Sound)
-        cls.action = pub("engagement/action", EngagementAction, latch=True)
+        cls.actions = Actions(cls.status)
         cls.teleport = pub("mock/teleport", Pose2D)
         cls.set_ball = pub("mock/set_ball", Float32MultiArray)
-        cls.seq = 0
         assert wait_for(lambda: cls.status.msg and cls.odom.msg and cls.joints.msg, 30), "no status, odom or joints"
 
     def act(self, action):
-        Behaviours.seq += 1
-        n = self.status.count
-        self.action.publish(EngagementAction(seq=Behaviours.seq, action=action))
-        return n
+        return self.actions.send(action)
 
     def pose(self):
-        p = self.odom.msg.pose.pose
-        return p.position.x, p.position.y, yaw(p.orientation)
+        return odom_pose(self.odom.msg)
 
     def outcome(self, since, label, timeout):
         return wait_for(lambda: [m for _, m in self.status.all[since:] if m.last_outcome == label], timeout)

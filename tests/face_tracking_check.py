@@ -18,26 +18,17 @@ import unittest
 import rospy
 import rostest
 from geometry_msgs.msg import Pose2D
-from miro_rl_msgs.msg import AudioLevel, Ball, BehaviourStatus, EngagementAction, Faces, Sound
+from miro_rl_msgs.msg import AudioLevel, Ball, BehaviourStatus, Faces, Sound
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
-from helpers import publisher, report, Latest, wait_for
+from helpers import DEG, publisher, report, Actions, Latest, odom_pose, wait_for, wrap, yaw
 
-DEG = math.pi / 180.0
 DIVERGENCE = 27.0 * DEG  # miro_e::percept::CAMERA_DIVERGENCE: each camera looks out to its side
 CAMERA_HEIGHT = 0.3      # miro_e::view: the cameras above the floor, and ahead of the body centre
 CAMERA_FORWARD = 0.1
 BALL_RADIUS = 0.0275
-
-
-def wrap(a):
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def yaw(q):
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
 
 
 def head_relative(camera, bearing):
@@ -62,10 +53,9 @@ class FaceTracking(unittest.TestCase):
         cls.world_ball = Latest("mock/ball", Float32MultiArray)
         cls.odom = Latest("/miro/sensors/odom", Odometry)
         cls.joints = Latest("/miro/sensors/kinematic_joints", JointState)
-        cls.action = publisher("engagement/action", EngagementAction, latch=True)
+        cls.actions = Actions(cls.status)
         cls.present = publisher("mock/present", String, latch=True)
         cls.teleport = publisher("mock/teleport", Pose2D)
-        cls.seq = 0
         ok = wait_for(lambda: cls.status.msg and cls.odom.msg and cls.joints.msg and cls.faces.count > 10
                       and cls.ball.count > 10 and cls.level.msg, 60)
         assert ok, "no status, odom, joints, faces, ball or audio_level (faces %d, ball %d)" % (
@@ -73,14 +63,10 @@ class FaceTracking(unittest.TestCase):
         report("face_tracking: up after %.1f s" % (time.time() - cls.t_start))
 
     def act(self, action):
-        FaceTracking.seq += 1
-        n = self.status.count
-        self.action.publish(EngagementAction(seq=FaceTracking.seq, action=action))
-        return n
+        return self.actions.send(action)
 
     def pose(self):
-        p = self.odom.msg.pose.pose
-        return p.position.x, p.position.y, yaw(p.orientation)
+        return odom_pose(self.odom.msg)
 
     def statuses(self, since):
         return [m for _, m in self.status.all[since:]]

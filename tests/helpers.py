@@ -1,9 +1,14 @@
-"""Shared bits of the rostest nodes: waiting on topics, parsing the mock's summary."""
+"""Shared bits of the rostest nodes: waiting on topics, publishing, parsing the mock's summary, the
+robot's pose and heading, and sending engagement actions as the engagement learner would."""
+import math
 import os
 import sys
 import time
 
 import rospy
+from miro_rl_msgs.msg import EngagementAction
+
+DEG = math.pi / 180.0
 
 
 def report(line):
@@ -59,3 +64,35 @@ class Latest:
         self.msg = m
         self.count += 1
         self.all.append((time.time(), m))
+
+
+def wrap(a):
+    """An angle in [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def yaw(q):
+    """The heading of a quaternion (rotation about z)."""
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def odom_pose(odom):
+    """(x, y, heading) of an Odometry message."""
+    p = odom.pose.pose
+    return p.position.x, p.position.y, yaw(p.orientation)
+
+
+class Actions:
+    """Sends `engagement/action` (latched) with a rising seq, as the engagement learner does."""
+
+    def __init__(self, status):
+        self.status = status
+        self.pub = publisher("engagement/action", EngagementAction, latch=True)
+        self.seq = 0
+
+    def send(self, action):
+        """Sends `action`; returns how many statuses had come before it (to look at what came after)."""
+        self.seq += 1
+        n = self.status.count
+        self.pub.publish(EngagementAction(seq=self.seq, action=action))
+        return n

@@ -3,7 +3,6 @@
 controller, sent to a dock past the table edge, never drives the robot off (several runs from
 different poses), a wall stops it, and a stale cliff, sonar or odometry stream stops the wheels
 within stale_after."""
-import math
 import time
 import unittest
 
@@ -14,13 +13,7 @@ from sensor_msgs.msg import Range
 from miro_rl_msgs.msg import BehaviourStatus, EnergyDecision
 from std_msgs.msg import String
 
-from helpers import report, Latest, parse_summary, wait_for
-
-
-def pub(topic, cls, latch=False):
-    p = rospy.Publisher(topic, cls, queue_size=10, latch=latch)
-    wait_for(lambda: p.get_num_connections() > 0, 10)
-    return p
+from helpers import report, Latest, parse_summary, publisher as pub, wait_for
 
 
 class Safety(unittest.TestCase):
