@@ -1,7 +1,8 @@
 //! File sizes: no source file over [`LIMIT`] lines before its `#[cfg(test)]` module.
 //!
-//! What counts: every `.rs`, `.py` and `.sh` file in the repository (below the root, not in hidden
-//! folders, `target` or another cargo target folder, links not followed). A Rust file counts all its
+//! What counts: every `.rs` file below `crates/` (not in hidden folders, `target` or another cargo
+//! target folder, links not followed) and every `.py` and `.sh` file in `scripts/` and `tests/`
+//! (those folders themselves, where the repository keeps its scripts). A Rust file counts all its
 //! lines (blank and comment lines too) except those of its inline `#[cfg(test)] mod ... { ... }`
 //! modules; a test module in a file of its own (`#[cfg(test)] mod tests;`) is a file that counts whole,
 //! as do integration tests, examples and benches. Python and shell files count whole.
@@ -58,11 +59,23 @@ pub fn counted_lines(path: &Path, text: &str) -> Option<usize> {
     }
 }
 
-/// Every file below `root` that the size rule applies to, sorted.
+/// Every file below `root` that the size rule applies to, sorted: `crates/**/*.rs`, `scripts/*.py`,
+/// `scripts/*.sh`, `tests/*.py`, `tests/*.sh`.
 pub fn source_files(root: &Path) -> Vec<PathBuf> {
+    let ext = |p: &Path| p.extension().and_then(|e| e.to_str()).map(str::to_owned);
     let mut out = Vec::new();
-    walk(root, &mut out);
-    out.retain(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("rs" | "py" | "sh")));
+    walk(&root.join("crates"), &mut out);
+    out.retain(|p| ext(p).as_deref() == Some("rs"));
+    for dir in ["scripts", "tests"] {
+        let Ok(entries) = std::fs::read_dir(root.join(dir)) else { continue };
+        out.extend(
+            entries
+                .filter_map(|e| e.ok())
+                .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+                .map(|e| e.path())
+                .filter(|p| matches!(ext(p).as_deref(), Some("py" | "sh"))),
+        );
+    }
     out.sort();
     out
 }
@@ -153,19 +166,41 @@ mod tests {
     fn offenders_are_named_with_their_counts_and_target_folders_are_skipped() {
         let dir = std::env::temp_dir().join(format!("miro_tidy_sizes_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        for d in ["crates/a/src", "scripts", "target/debug", "built/x", ".git"] {
+        let dirs = ["crates/a/src", "crates/a/target/debug", "crates/built/x", "crates/.hidden", "scripts/sub", "tests"];
+        for d in dirs.iter().chain(&["target/debug", "docker", ".git"]) {
             std::fs::create_dir_all(dir.join(d)).unwrap();
         }
-        std::fs::write(dir.join("built/CACHEDIR.TAG"), "").unwrap();
-        std::fs::write(dir.join("crates/a/src/big.rs"), lines(12, "x")).unwrap();
+        std::fs::write(dir.join("crates/built/CACHEDIR.TAG"), "").unwrap();
+        let big = [("crates/a/src/big.rs", 12), ("scripts/big.sh", 11), ("tests/big_check.py", 13)];
+        for (f, n) in big {
+            std::fs::write(dir.join(f), lines(n, "x")).unwrap();
+        }
         std::fs::write(dir.join("crates/a/src/small.rs"), lines(10, "x")).unwrap();
-        std::fs::write(dir.join("scripts/big.sh"), lines(11, "x")).unwrap();
-        std::fs::write(dir.join("target/debug/gen.rs"), lines(99, "x")).unwrap();
-        std::fs::write(dir.join("built/x/gen.rs"), lines(99, "x")).unwrap();
-        std::fs::write(dir.join(".git/hook.sh"), lines(99, "x")).unwrap();
+        // Not counted: other kinds of file, files in a target folder, hidden or below scripts/ and
+        // tests/ themselves, and files outside crates/, scripts/ and tests/.
+        for f in [
+            "crates/a/src/big.py",
+            "crates/a/target/debug/gen.rs",
+            "crates/built/x/gen.rs",
+            "crates/.hidden/x.rs",
+            "scripts/sub/deep.sh",
+            "scripts/big.txt",
+            "tests/big.test",
+            "target/debug/gen.rs",
+            "docker/entry.sh",
+            ".git/hook.sh",
+            "top.rs",
+        ] {
+            std::fs::write(dir.join(f), lines(99, "x")).unwrap();
+        }
         let found = offenders(&dir, 10);
         let _ = std::fs::remove_dir_all(&dir);
         let found: Vec<(String, usize)> = found.iter().map(|(p, n)| (crate::rel(&dir, p), *n)).collect();
-        assert_eq!(found, vec![("crates/a/src/big.rs".to_string(), 12), ("scripts/big.sh".to_string(), 11)]);
+        let want: Vec<(String, usize)> =
+            [("tests/big_check.py", 13), ("crates/a/src/big.rs", 12), ("scripts/big.sh", 11)]
+                .iter()
+                .map(|(f, n)| (f.to_string(), *n))
+                .collect();
+        assert_eq!(found, want);
     }
 }
