@@ -176,6 +176,9 @@ mod tests {
     }
 
     proptest! {
+        // proptest's default case count, from a fixed seed (no failure files).
+        #![proptest_config(miro_testkit::proptest_config(256, 0x6d69_726f_5f70_6f01))]
+
         #[test]
         fn softmax_is_a_distribution(
             q in proptest::collection::vec(-1e6f64..1e6, 1..6),

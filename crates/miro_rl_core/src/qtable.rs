@@ -173,6 +173,9 @@ mod properties {
     use proptest::prelude::*;
 
     proptest! {
+        // proptest's default case count, from a fixed seed (no failure files).
+        #![proptest_config(miro_testkit::proptest_config(256, 0x6d69_726f_5f71_7401))]
+
         #[test]
         fn update_moves_a_fraction_alpha_towards_the_target(
             old in -1e4f64..1e4, next in proptest::collection::vec(-1e4f64..1e4, 1..4),

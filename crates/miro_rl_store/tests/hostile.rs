@@ -20,6 +20,7 @@ use miro_rl_core::table_file::{TableFile, TableKind};
 use miro_rl_core::QTable;
 use miro_rl_store::gallery::{load_gallery, save_gallery, GalleryFileError};
 use miro_rl_store::{load_table, read_table_file, save_table, StoreError};
+use miro_testkit::damage::{self, fnv};
 use miro_vision::face::{Embedding, Metric, ModelInfo};
 use miro_vision::gallery::Gallery;
 use proptest::prelude::*;
@@ -27,10 +28,6 @@ use proptest::prelude::*;
 /// This suite's seed for `miro_testkit::proptest_config` (fixed, no failure files; `PROPTEST_RNG_SEED`
 /// and `PROPTEST_CASES` override it for a longer hunt).
 const SEED: u64 = 0x6d69_726f_5f72_6c05;
-
-fn fnv(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3))
-}
 
 fn energy_table() -> TableFile {
     let mut q = QTable::new(2 * LEVELS, 2);
@@ -132,34 +129,13 @@ fn damage() -> impl Strategy<Value = Damage> {
 
 fn apply(good: &[u8], d: &Damage) -> Vec<u8> {
     let text = String::from_utf8_lossy(good).into_owned();
-    let lines: Vec<&str> = text.lines().collect();
     match d {
         Damage::Random(b) => b.clone(),
         Damage::Truncate(i) => good[..i.index(good.len() + 1)].to_vec(),
-        Damage::FlipBits(flips) => {
-            let mut b = good.to_vec();
-            for (i, bit) in flips {
-                let j = i.index(b.len());
-                b[j] ^= 1 << bit;
-            }
-            b
-        }
-        Damage::Insert(i, junk) => {
-            let mut b = good.to_vec();
-            let j = i.index(b.len() + 1);
-            b.splice(j..j, junk.iter().copied());
-            b
-        }
-        Damage::DuplicateLine(i) | Damage::DeleteLine(i) => {
-            let mut ls = lines.clone();
-            let j = i.index(ls.len());
-            if matches!(d, Damage::DuplicateLine(_)) {
-                ls.insert(j, lines[j]);
-            } else {
-                ls.remove(j);
-            }
-            (ls.join("\n") + "\n").into_bytes()
-        }
+        Damage::FlipBits(flips) => flips.iter().fold(good.to_vec(), |b, (i, bit)| damage::flip_bit(b, *i, *bit)),
+        Damage::Insert(i, junk) => damage::insert(good.to_vec(), *i, junk),
+        Damage::DuplicateLine(i) => damage::edit_line(&text, *i, true),
+        Damage::DeleteLine(i) => damage::edit_line(&text, *i, false),
         Damage::Replace(from, to) => text.replacen(from, to, 1).into_bytes(),
         Damage::Bom => [&[0xEF, 0xBB, 0xBF][..], good].concat(),
         Damage::Crlf => text.replace('\n', "\r\n").into_bytes(),

@@ -15,6 +15,7 @@ use std::path::Path;
 
 use miro_rl_core::config::{from_yaml, Validate};
 use miro_rl_store::{load_config, StoreError};
+use miro_testkit::damage::{self, fnv};
 use proptest::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -203,35 +204,11 @@ fn apply(base: &Value, m: &Mutation) -> (Vec<u8>, Expect) {
             let b = text.as_bytes();
             (b[..i.index(b.len() + 1)].to_vec(), Expect::Anything)
         }
-        Mutation::FlipBit(i, bit) => {
-            let mut b = text.into_bytes();
-            let j = i.index(b.len());
-            b[j] ^= 1 << bit;
-            (b, Expect::Anything)
-        }
-        Mutation::Insert(i, junk) => {
-            let mut b = text.into_bytes();
-            let j = i.index(b.len() + 1);
-            b.splice(j..j, junk.iter().copied());
-            (b, Expect::Anything)
-        }
-        Mutation::DuplicateLine(i) | Mutation::DeleteLine(i) => {
-            let mut lines: Vec<&str> = text.lines().collect();
-            let j = i.index(lines.len());
-            if matches!(m, Mutation::DuplicateLine(_)) {
-                lines.insert(j, lines[j]);
-            } else {
-                lines.remove(j);
-            }
-            let mut out = lines.join("\n");
-            out.push('\n');
-            (out.into_bytes(), Expect::Anything)
-        }
+        Mutation::FlipBit(i, bit) => (damage::flip_bit(text.into_bytes(), *i, *bit), Expect::Anything),
+        Mutation::Insert(i, junk) => (damage::insert(text.into_bytes(), *i, junk), Expect::Anything),
+        Mutation::DuplicateLine(i) => (damage::edit_line(&text, *i, true), Expect::Anything),
+        Mutation::DeleteLine(i) => (damage::edit_line(&text, *i, false), Expect::Anything),
     }
-}
-
-fn fnv(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 /// Loads the mutated document through `load_config` and checks the outcome.

@@ -1,6 +1,10 @@
 //! What the crates' tests share (a dev-dependency only; nothing here ships in a node).
 //!
-//! [`proptest_config`]: the one configuration of every `tests/hostile*.rs` property suite.
+//! - [`proptest_config`]: the one configuration of every `tests/hostile*.rs` property suite;
+//! - [`damage`]: the ways the hostile suites damage a file (bits flipped, junk inserted, a line
+//!   written twice or left out) and the checksum they compare a file by, before and after a load.
+
+pub mod damage;
 
 use proptest::test_runner::{Config, RngSeed};
 

@@ -166,7 +166,8 @@ mod tests {
     fn offenders_are_named_with_their_counts_and_target_folders_are_skipped() {
         let dir = std::env::temp_dir().join(format!("miro_tidy_sizes_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let dirs = ["crates/a/src", "crates/a/target/debug", "crates/built/x", "crates/.hidden", "scripts/sub", "tests"];
+        let dirs =
+            ["crates/a/src", "crates/a/target/debug", "crates/built/x", "crates/.hidden", "scripts/sub", "tests"];
         for d in dirs.iter().chain(&["target/debug", "docker", ".git"]) {
             std::fs::create_dir_all(dir.join(d)).unwrap();
         }

@@ -107,7 +107,27 @@ pub fn shipped_sources(crate_dir: &Path) -> Vec<(PathBuf, String)> {
     texts.into_iter().filter(|(p, _)| !tests.contains(p)).map(|(p, t)| (p, without_test_modules(&t))).collect()
 }
 
-/// Every place a crate's files (all of them: sources, tests, examples, benches, manifest) name rosrust.
+/// `manifest` with everything but its dependency tables blanked (lines kept, so numbers stay):
+/// `[dependencies]`, `[dev-dependencies]`, `[build-dependencies]`, `[target.'...'.dependencies]`.
+/// A description or a comment may name a crate; a dependency is what counts.
+pub fn dependency_tables(manifest: &str) -> String {
+    let mut in_deps = false;
+    let mut out = Vec::new();
+    for l in manifest.lines() {
+        let t = l.trim();
+        if t.starts_with('[') {
+            let header = t.trim_start_matches('[').split(']').next().unwrap_or("");
+            in_deps = header.split('.').any(|part| part.ends_with("dependencies"));
+            out.push(l);
+        } else {
+            out.push(if in_deps { l } else { "" });
+        }
+    }
+    out.join("\n")
+}
+
+/// Every place a crate's files (its Rust files: sources, tests, examples, benches; its manifest's
+/// dependency tables) name rosrust.
 pub fn rosrust_mentions(root: &Path, crate_dir: &Path) -> Vec<Hit> {
     let mut files = Vec::new();
     crate::sizes::walk(crate_dir, &mut files);
@@ -120,6 +140,7 @@ pub fn rosrust_mentions(root: &Path, crate_dir: &Path) -> Vec<Hit> {
             _ => continue,
         };
         if let Ok(text) = std::fs::read_to_string(&p) {
+            let text = if comment == "#" { dependency_tables(&text) } else { text };
             hits.extend(find(&crate::rel(root, &p), &text, comment, &["rosrust"]));
         }
     }
@@ -141,10 +162,12 @@ mod tests {
     fn comments_are_passed_over_and_code_is_found_with_its_line() {
         let text = "//! rosrust's rate sleeps on ROS time\n/// rosrust\nuse rosrust::Publisher;\n";
         assert_eq!(find("a.rs", text, "//", &["rosrust"]), vec!["a.rs:3: use rosrust::Publisher;".to_string()]);
-        let manifest = "# no rosrust here\n[dependencies]\nrosrust = \"0.9\"\n";
+        let manifest =
+            "[package]\ndescription = \"no rosrust\"\n# no rosrust here\n[dependencies]\nrosrust = \"0.9\"\n\
+            [features]\nros = [\"rosrust\"]\n[target.'cfg(unix)'.dev-dependencies]\nrosrust_msg = \"0.1\"\n";
         assert_eq!(
-            find("Cargo.toml", manifest, "#", &["rosrust"]),
-            vec!["Cargo.toml:3: rosrust = \"0.9\"".to_string()]
+            find("Cargo.toml", &dependency_tables(manifest), "#", &["rosrust"]),
+            vec!["Cargo.toml:5: rosrust = \"0.9\"".to_string(), "Cargo.toml:9: rosrust_msg = \"0.1\"".to_string()]
         );
     }
 

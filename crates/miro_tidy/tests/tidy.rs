@@ -1,4 +1,4 @@
-//! The tidy test: ARCHITECTURE.md's and DEVELOPERS.md's machine-checkable rules, over the repository.
+//! The tidy test: ARCHITECTURE.md's machine-checkable rules, over the repository.
 //! Part of plain `cargo test --workspace` (and so of `scripts/test.sh` and CI).
 //!
 //! There is no allowlist: a file over the limit is split by concern, a crate that needs ROS is wiring
@@ -52,7 +52,7 @@ fn no_source_file_is_over_450_lines_before_its_tests() {
     let list: Vec<String> = over.iter().map(|(p, n)| format!("  {}: {n} lines", rel(&root, p))).collect();
     assert!(
         over.is_empty(),
-        "{} source files have more than {} lines before their #[cfg(test)] module (DEVELOPERS.md: split \
+        "{} source files have more than {} lines before their #[cfg(test)] module (ARCHITECTURE.md: split \
          them by concern; a test module of its own file counts whole):\n{}",
         over.len(),
         sizes::LIMIT,
@@ -104,14 +104,19 @@ fn pure_crates_never_name_rosrust() {
     assert!(hits.is_empty(), "rosrust named outside miro_rl_nodes (comments are fine):\n  {}", hits.join("\n  "));
 }
 
+/// Where the pure crates but `allowed` (and this checker) call one of `calls` in shipped code.
+fn file_calls_outside(allowed: &[&str], calls: &[&str]) -> Vec<String> {
+    let root = repo_root();
+    pure_crates()
+        .iter()
+        .filter(|c| !allowed.contains(&c.as_str()) && *c != CHECKER)
+        .flat_map(|c| source::file_calls(&root, &root.join("crates").join(c), calls))
+        .collect()
+}
+
 #[test]
 fn only_the_store_writes_files() {
-    let root = repo_root();
-    let hits: Vec<String> = pure_crates()
-        .iter()
-        .filter(|c| !WRITERS.contains(&c.as_str()) && *c != CHECKER)
-        .flat_map(|c| source::file_calls(&root, &root.join("crates").join(c), source::WRITES))
-        .collect();
+    let hits = file_calls_outside(WRITERS, source::WRITES);
     assert!(
         hits.is_empty(),
         "files written outside {WRITERS:?} (ARCHITECTURE.md: every write goes through miro_rl_store, atomic):\n  {}",
@@ -121,12 +126,7 @@ fn only_the_store_writes_files() {
 
 #[test]
 fn only_the_store_and_dlib_read_files() {
-    let root = repo_root();
-    let hits: Vec<String> = pure_crates()
-        .iter()
-        .filter(|c| !READERS.contains(&c.as_str()) && *c != CHECKER)
-        .flat_map(|c| source::file_calls(&root, &root.join("crates").join(c), source::READS))
-        .collect();
+    let hits = file_calls_outside(READERS, source::READS);
     assert!(
         hits.is_empty(),
         "files read outside {READERS:?} (ARCHITECTURE.md: configs, tables, galleries and photos are read \

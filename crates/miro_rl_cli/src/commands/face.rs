@@ -39,6 +39,14 @@ pub enum RawFace {
     Forget(RawForget),
 }
 
+/// Where dlib's models are (`enroll`, `identify`).
+#[derive(Debug, clap::Args)]
+pub struct RawModels {
+    /// Folder with dlib's models (default: $MIRO_RL_MODELS, the install prefix, the fetch cache).
+    #[arg(long, value_name = "DIR")]
+    pub models: Option<PathBuf>,
+}
+
 #[derive(Debug, clap::Args)]
 pub struct RawEnroll {
     /// The gallery file (YAML); created if missing.
@@ -47,9 +55,8 @@ pub struct RawEnroll {
     /// The person's id (letters, digits, - _ .; not starting with _ or .).
     #[arg(long, value_name = "NAME")]
     pub id: String,
-    /// Folder with dlib's models (default: $MIRO_RL_MODELS, the install prefix, the fetch cache).
-    #[arg(long, value_name = "DIR")]
-    pub models: Option<PathBuf>,
+    #[command(flatten)]
+    pub models: RawModels,
     /// Distance under which two faces are the same person, for a new gallery (dlib: 0.6).
     #[arg(long, value_name = "D")]
     pub threshold: Option<f32>,
@@ -66,9 +73,8 @@ pub struct RawIdentify {
     /// The gallery file (YAML).
     #[arg(long, value_name = "FILE")]
     pub gallery: PathBuf,
-    /// Folder with dlib's models (default: $MIRO_RL_MODELS, the install prefix, the fetch cache).
-    #[arg(long, value_name = "DIR")]
-    pub models: Option<PathBuf>,
+    #[command(flatten)]
+    pub models: RawModels,
     /// Photos (JPEG or PNG).
     #[arg(value_name = "IMAGE", required = true)]
     pub images: Vec<PathBuf>,
@@ -129,14 +135,14 @@ impl FaceArgs {
                 FaceArgs::Enroll {
                     gallery: r.gallery,
                     id: r.id,
-                    models: r.models,
+                    models: r.models.models,
                     threshold: r.threshold,
                     images: r.images,
                     json: r.json,
                 }
             }
             RawFace::Identify(r) => {
-                FaceArgs::Identify { gallery: r.gallery, models: r.models, images: r.images, json: r.json }
+                FaceArgs::Identify { gallery: r.gallery, models: r.models.models, images: r.images, json: r.json }
             }
             RawFace::Forget(r) => {
                 check_id(&r.id)?;
