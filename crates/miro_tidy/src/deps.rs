@@ -116,8 +116,11 @@ mod tests {
     use super::*;
     use serde_json::json;
 
+    /// A package's name and its dependencies as `(name, kind)` (kind `None`: normal).
+    type Pkg<'a> = (&'a str, &'a [(&'a str, Option<&'a str>)]);
+
     /// Metadata for packages `(name, [(dep, kind)])`, all named `<name>-id`; members listed apart.
-    fn meta(pkgs: &[(&str, &[(&str, Option<&str>)])], members: &[&str]) -> Value {
+    fn meta(pkgs: &[Pkg<'_>], members: &[&str]) -> Value {
         json!({
             "packages": pkgs.iter().map(|(n, _)| json!({"id": format!("{n}-id"), "name": n})).collect::<Vec<_>>(),
             "workspace_members": members.iter().map(|m| format!("{m}-id")).collect::<Vec<_>>(),
