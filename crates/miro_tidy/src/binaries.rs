@@ -1,10 +1,11 @@
 //! Binary sizes: the release node binaries and `miro-rl` stay within a budget each.
 //!
-//! The budgets are about 25 % above what each binary measured when they were set (the measurement is
-//! written next to each): room for ordinary growth, but a new heavy dependency, a second copy of a
-//! model or debug info left in a release build shows. When a budget is passed for a good reason,
-//! measure again (`bash scripts/build.sh`, `ls -l target/release`) and raise it here with the reason
-//! in the commit.
+//! The budgets are about 30 % above what each binary measured when they were set (the measurement is
+//! written next to each): room for ordinary growth and for the house work under way, but a new heavy
+//! dependency, a second copy of a model or debug info left in a release build shows. When a budget
+//! is passed for a good reason, measure again (`bash scripts/build.sh`, then `ls -l` of
+//! `$CARGO_TARGET_DIR/release`, by default `target/release`) and raise it here with the reason in the
+//! commit.
 
 use std::path::{Path, PathBuf};
 
@@ -14,17 +15,17 @@ pub struct Budget {
     pub bytes: u64,
 }
 
-/// Measured on 2026-12-20 (main at 2a92146, `bash scripts/build.sh`, release profile: thin LTO,
-/// 4 codegen units, x86_64 Linux); each budget is that plus about 25 %.
+/// Measured on 2026-12-22 (main at 16c59cc, `scripts/build.sh`'s release build: thin LTO, 4 codegen
+/// units, x86_64 Linux, not stripped); each budget is that plus about 30 %, rounded up to 0.1 MB.
 pub const BUDGETS: &[Budget] = &[
-    Budget { name: "battery_learner", bytes: 0 },
-    Budget { name: "engagement_learner", bytes: 0 },
-    Budget { name: "miro_bridge", bytes: 0 },
-    Budget { name: "mock_miro", bytes: 0 },
-    Budget { name: "mock_cameras", bytes: 0 },
-    Budget { name: "hearing", bytes: 0 },
-    Budget { name: "vision", bytes: 0 },
-    Budget { name: "miro-rl", bytes: 0 },
+    Budget { name: "battery_learner", bytes: 8_800_000 },    // 6_751_112
+    Budget { name: "engagement_learner", bytes: 8_900_000 }, // 6_837_064
+    Budget { name: "miro_bridge", bytes: 8_700_000 },        // 6_667_584
+    Budget { name: "mock_miro", bytes: 9_100_000 },          // 6_925_416
+    Budget { name: "mock_cameras", bytes: 10_900_000 },      // 8_361_592
+    Budget { name: "hearing", bytes: 9_600_000 },            // 7_360_208
+    Budget { name: "vision", bytes: 12_000_000 },            // 9_229_416
+    Budget { name: "miro-rl", bytes: 11_800_000 },           // 9_009_360
 ];
 
 /// The cargo target folders the release binaries may be in: `$CARGO_TARGET_DIR`, the target folder

@@ -421,24 +421,22 @@ mod tests {
         assert!(out.contains("\"_guest\""), "{out}");
     }
 
+    /// `face enroll --gallery GALLERY --id obama IMAGES...`, which must fail: its error.
+    fn enroll_fails(gallery: &Path, images: &[&Path]) -> CliError {
+        let gallery = gallery.display().to_string();
+        let images: Vec<String> = images.iter().map(|p| p.display().to_string()).collect();
+        let mut line = vec!["face", "enroll", "--gallery", &gallery, "--id", "obama"];
+        line.extend(images.iter().map(String::as_str));
+        run_line(&line).0.unwrap_err()
+    }
+
     #[test]
     fn enroll_refuses_an_image_without_exactly_one_face_naming_it() {
         let dir = tempfile::tempdir().unwrap();
         let g = dir.path().join("gallery.yaml");
         let blank = dir.path().join("blank.png");
         image::RgbImage::from_pixel(320, 240, image::Rgb([120, 120, 120])).save(&blank).unwrap();
-        let obama = images().join("obama.jpg").display().to_string();
-        let (r, _, _) = run_line(&[
-            "face",
-            "enroll",
-            "--gallery",
-            &g.display().to_string(),
-            "--id",
-            "obama",
-            &obama,
-            &blank.display().to_string(),
-        ]);
-        let e = r.unwrap_err();
+        let e = enroll_fails(&g, &[&images().join("obama.jpg"), &blank]);
         assert!(e.message.contains("blank.png: no face found"), "{}", e.message);
         assert!(!g.exists(), "nothing may be saved");
 
@@ -449,16 +447,7 @@ mod tests {
         image::imageops::overlay(&mut two, &photo, photo.width() as i64, 0);
         let twop = dir.path().join("two.png");
         two.save(&twop).unwrap();
-        let (r, _, _) = run_line(&[
-            "face",
-            "enroll",
-            "--gallery",
-            &g.display().to_string(),
-            "--id",
-            "obama",
-            &twop.display().to_string(),
-        ]);
-        let e = r.unwrap_err();
+        let e = enroll_fails(&g, &[&twop]);
         assert!(e.message.contains("two.png: 2 faces found"), "{}", e.message);
         assert!(!g.exists());
     }
