@@ -1,9 +1,10 @@
 # miro_rl as a catkin package: `catkin_make` (or `catkin build`) of a workspace whose src/ holds this
-# repository as miro_rl and its two message packages beside it:
+# repository as miro_rl and its three message packages beside it:
 #
 #   ln -s /path/to/miro_rl src/miro_rl
 #   ln -s /path/to/miro_rl/msg/miro_rl_msgs src/miro_rl_msgs
 #   ln -s /path/to/miro_rl/msg/miro2_msg src/miro2_msg     # not where the MiRo MDK is installed
+#   ln -s /path/to/miro_rl/msg/hri_msgs src/hri_msgs       # not where ROS4HRI's hri_msgs is installed
 #
 # (catkin stops looking for packages at the first package.xml, so it never sees msg/*/ inside this
 # one by itself.) The Rust nodes are built by cargo, called from here, and copied to

@@ -29,11 +29,11 @@ done
 cp "$T/release/miro-rl" "$P/bin/miro-rl"
 cp package.xml "$P/share/miro_rl/"
 for d in launch config tests; do ln -s "$MIRO_RL_ROOT/$d" "$P/share/miro_rl/$d"; done
-# Message packages: the .msg files for rospack/rosmsg, Python classes for rostopic and tests.
+# Message packages (ours, MiRo-E's two, and our copy of ROS4HRI's hri_msgs): the .msg files for rospack/rosmsg, Python classes for rostopic and tests.
 # Our miro2_msg (2 of MiRo-E's messages) goes into $P/fallback, which env.sh puts last on the
 # paths, or leaves off where the MDK's full miro2_msg is found: it never hides the MDK's.
 msg_prefix() { if [ "$1" = miro2_msg ]; then echo "$P/fallback"; else echo "$P"; fi; }
-for pkg in miro2_msg miro_rl_msgs; do
+for pkg in miro2_msg miro_rl_msgs hri_msgs; do
   mp="$(msg_prefix $pkg)"
   mkdir -p "$mp/share/$pkg"
   cp "msg/$pkg/package.xml" "$mp/share/$pkg/"
@@ -50,9 +50,9 @@ share_of() { # the folder holding <pkg>/msg for a standard package
   done
   echo "build: cannot find the $1 messages" >&2; exit 1
 }
-inc=(-Imiro2_msg:msg/miro2_msg/msg -Imiro_rl_msgs:msg/miro_rl_msgs/msg)
+inc=(-Imiro2_msg:msg/miro2_msg/msg -Imiro_rl_msgs:msg/miro_rl_msgs/msg -Ihri_msgs:msg/hri_msgs/msg)
 for s in std_msgs sensor_msgs geometry_msgs nav_msgs; do inc+=("-I$s:$(share_of $s)"); done
-for pkg in miro2_msg miro_rl_msgs; do
+for pkg in miro2_msg miro_rl_msgs hri_msgs; do
   out="$(msg_prefix $pkg)/lib/python3/dist-packages/$pkg"
   mkdir -p "$out/msg"
   $python "$genpy" -p "$pkg" "${inc[@]}" -o "$out/msg" msg/$pkg/msg/*.msg

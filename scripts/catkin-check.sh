@@ -78,6 +78,7 @@ for f in "$root"/*; do
 done
 ln -s "$root/msg/miro_rl_msgs" "$ws/src/miro_rl_msgs"
 ln -s "$root/msg/miro2_msg" "$ws/src/miro2_msg"
+ln -s "$root/msg/hri_msgs" "$ws/src/hri_msgs"
 (cd "$ws" && CARGO_TARGET_DIR="$target" catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 \
   "-DMIRO_RL_CARGO_ENV=$cargo_env" install >"$tmp/catkin_make.log" 2>&1) \
   || { tail -n 40 "$tmp/catkin_make.log" >&2; fail "catkin_make install (log above)"; }
@@ -87,6 +88,7 @@ ok "catkin_make and catkin_make install ($((SECONDS - t0)) s)"
 msgs=()
 for f in "$root"/msg/miro_rl_msgs/msg/*.msg; do msgs+=("miro_rl_msgs/$(basename "$f" .msg)"); done
 for f in "$root"/msg/miro2_msg/msg/*.msg; do msgs+=("miro2_msg/$(basename "$f" .msg)"); done
+for f in "$root"/msg/hri_msgs/msg/*.msg; do msgs+=("hri_msgs/$(basename "$f" .msg)"); done
 srvs=()
 for f in "$root"/msg/miro_rl_msgs/srv/*.srv; do srvs+=("miro_rl_msgs/$(basename "$f" .srv)"); done
 nodes=(battery_learner engagement_learner miro_bridge mock_miro hearing vision mock_cameras)
@@ -128,8 +130,8 @@ check_space() {
   set -u
   if [ "$space" = devel ]; then pkgdir="$ws/src/miro_rl"; else pkgdir="$ws/install/share/miro_rl"; fi
   [ "$(rospack find miro_rl)" = "$pkgdir" ] || fail "$space: rospack find miro_rl gave '$(rospack find miro_rl 2>&1)', not $pkgdir"
-  for m in miro_rl_msgs miro2_msg; do rospack find "$m" >/dev/null || fail "$space: rospack find $m"; done
-  ok "$space: rospack find miro_rl, miro_rl_msgs, miro2_msg"
+  for m in miro_rl_msgs miro2_msg hri_msgs; do rospack find "$m" >/dev/null || fail "$space: rospack find $m"; done
+  ok "$space: rospack find miro_rl, miro_rl_msgs, miro2_msg, hri_msgs"
   for m in "${msgs[@]}"; do
     grep -q . <<<"$(rosmsg show "$m")" || fail "$space: rosmsg show $m"
   done
@@ -139,7 +141,7 @@ check_space() {
 import importlib, sys
 import genmsg, genmsg.gentools, genmsg.msg_loader, rospkg
 rp = rospkg.RosPack()
-search = {p: [rp.get_path(p) + "/msg"] for p in ("std_msgs", "sensor_msgs", "geometry_msgs", "nav_msgs", "miro_rl_msgs", "miro2_msg")}
+search = {p: [rp.get_path(p) + "/msg"] for p in ("std_msgs", "sensor_msgs", "geometry_msgs", "nav_msgs", "miro_rl_msgs", "miro2_msg", "hri_msgs")}
 for m in sys.argv[1:]:
     pkg, name = m.split("/")
     cls = getattr(importlib.import_module(pkg + ".msg"), name)

@@ -4,6 +4,10 @@
 rosrust::rosmsg_include!(
     miro2_msg / BatteryState,
     miro2_msg / sensors_package,
+    hri_msgs / IdsList,
+    hri_msgs / IdsMatch,
+    hri_msgs / NormalizedRegionOfInterest2D,
+    hri_msgs / EngagementLevel,
     miro_rl_msgs / BatteryVoltage,
     miro_rl_msgs / EnergyDecision,
     miro_rl_msgs / EnergyStatus,
