@@ -154,6 +154,7 @@ mod tests {
             q_play: 0.0,
             q_dock: 5.0,
             explored: false,
+            rule: None,
         };
         let r = reason(&d, Some(th));
         assert!(r.contains("level 1 (4.30 V) while playing") && r.contains("5.0 > Q(play) 0.0"), "{r}");

@@ -11,6 +11,7 @@ pub mod analysis;
 pub mod config;
 pub mod env;
 pub mod online;
+pub mod soak;
 #[cfg(test)]
 mod stale_tests;
 pub mod tracker;
@@ -24,7 +25,7 @@ pub use crate::vocab::{EnergyAction, Mode};
 pub use analysis::{crossing, paper_inversion, playing_q, threshold, threshold_level, Preferred, Threshold};
 pub use config::{EnergyConfig, EnergyFile, EnvironmentParams, LearningParams, VoltageMap};
 pub use env::{EnergyEnv, Transition};
-pub use online::{decide, Decision, OnlineConfig, OnlineEnergy, OnlineStatus, Step};
+pub use online::{decide, Decision, OnlineConfig, OnlineEnergy, OnlineStatus, Rule, Step};
 pub use tracker::LevelTracker;
 pub use train::{train, train_into, EpisodeStats, Trained};
 

@@ -10,6 +10,7 @@ use super::{state_index, EnergyAction, EnergyConfig, LevelTracker, Mode, Voltage
 use crate::config::{check_range, ConfigError, Validate};
 use crate::qtable::QTable;
 use crate::table_file::TableFile;
+use crate::time::RosTime;
 
 /// A decision read off a learned table, with what it was read from.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -22,6 +23,15 @@ pub struct Decision {
     pub q_dock: f64,
     /// The action is an exploration (learning online), not the table's preference.
     pub explored: bool,
+    /// The action was set by a rule outside the learning, not read off the table.
+    pub rule: Option<Rule>,
+}
+
+/// A rule outside the learning that set a decision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Rule {
+    /// At the lowest level, always go and charge.
+    Safety,
 }
 
 /// The runtime policy: the greedy action for a live voltage (already checked to be a sane,
@@ -38,6 +48,7 @@ pub fn decide(table: &QTable, map: &VoltageMap, voltage: f64, mode: Mode) -> Dec
         q_play: row[EnergyAction::Play as usize],
         q_dock: row[EnergyAction::GoToDock as usize],
         explored: false,
+        rule: None,
     }
 }
 
@@ -179,6 +190,10 @@ impl OnlineEnergy {
     /// A battery reading (the caller has checked it is a sane, finite voltage). A step when the
     /// tracked level changed. A reading that is not a finite number, or so absurd that the filter
     /// would leave the finite numbers, is refused here too: no step, nothing tracked or learned.
+    pub fn reading_at<R: Rng + ?Sized>(&mut self, voltage: f64, _now: RosTime, rng: &mut R) -> Option<Step> {
+        self.reading(voltage, rng)
+    }
+
     pub fn reading<R: Rng + ?Sized>(&mut self, voltage: f64, rng: &mut R) -> Option<Step> {
         let filtered = self.tracker.voltage().map_or(voltage, |f| f + self.online.voltage_smoothing * (voltage - f));
         if !(voltage.is_finite() && filtered.is_finite()) {
