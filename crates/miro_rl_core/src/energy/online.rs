@@ -459,6 +459,22 @@ mod tests {
     }
 
     #[test]
+    fn a_kept_tie_is_not_an_exploration_regression() {
+        // "[exploring]" was printed when a tie kept go_to_dock: explored was read off the Q-values
+        // ((dock) != (q_dock > q_play)), not off the random draw.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
+        let mut t = QTable::new(2 * LEVELS, 2);
+        t.set(state_index(Mode::Playing, 2), 1, 5.0);
+        let mut o = OnlineEnergy::new(t, EnergyConfig::default(), online(true, 0.0), 0);
+        let s = o.reading(4.5, &mut rng).unwrap();
+        assert_eq!((s.decision.action, s.decision.explored), (EnergyAction::GoToDock, false));
+        // playing/3 ties at 0: the decision in force (go to dock) is kept, not explored.
+        let s = o.reading(4.7, &mut rng).unwrap();
+        assert_eq!(s.decision.action, EnergyAction::GoToDock, "{}", s.reason);
+        assert!(!s.decision.explored && !s.reason.contains("[exploring]"), "{}", s.reason);
+    }
+
+    #[test]
     fn config_is_checked() {
         assert_eq!(OnlineConfig::default().validate(""), Ok(()));
         let bad = [
