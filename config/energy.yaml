@@ -22,3 +22,8 @@ energy:
     # 5.2-5.6 V fresh off the charger and ~4.2 V (1.05 V/cell) at cut-off. The boundary between
     # levels 1 and 2, where the learned Q-values invert, is then 4.4 V: the paper's threshold.
     level_min_voltage: [4.2, 4.4, 4.6, 4.8, 5.0, 5.2]
+  on_robot:
+    # Rules kept outside the learning on the robot (not in the simulation): at level 0 the robot
+    # always goes and charges; once docked it stays until this level (6: full), then the table
+    # decides whether to stay or play. 1..6.
+    charge_until: 6

@@ -96,7 +96,7 @@ pub fn crossing(play: &[f64; LEVELS], dock: &[f64; LEVELS], level: u8) -> Option
 }
 
 /// Why a decision was taken, in one line: the state, the two Q-values compared, the table's
-/// threshold, and whether the action was an exploration.
+/// threshold, the rule that set it (if one did), and whether the action was an exploration.
 pub fn reason(d: &Decision, threshold: Option<Threshold>) -> String {
     let cmp = if d.q_dock > d.q_play { ">" } else { "<=" };
     let threshold = match threshold {
@@ -106,9 +106,10 @@ pub fn reason(d: &Decision, threshold: Option<Threshold>) -> String {
         Some(Threshold { level, voltage: None, .. }) => format!("learned threshold: level {level}"),
         None => "the table never prefers the dock while playing".into(),
     };
+    let rule = d.rule.map(|r| format!(" [{}]", r.describe())).unwrap_or_default();
     let explored = if d.explored { " [exploring]" } else { "" };
     format!(
-        "level {} ({:.2} V) while {}: Q(go_to_dock) {:.1} {cmp} Q(play) {:.1}; {threshold}{explored}",
+        "level {} ({:.2} V) while {}: Q(go_to_dock) {:.1} {cmp} Q(play) {:.1}; {threshold}{rule}{explored}",
         d.level,
         d.voltage,
         d.mode.label(),
@@ -161,5 +162,7 @@ mod tests {
         assert!(r.contains("go to dock below 4.80 V (level 3)") && !r.contains("exploring"), "{r}");
         let r = reason(&Decision { explored: true, ..d }, None);
         assert!(r.contains("never prefers the dock") && r.ends_with("[exploring]"), "{r}");
+        let r = reason(&Decision { level: 0, rule: Some(crate::energy::Rule::Safety), ..d }, None);
+        assert!(r.ends_with("[safety rule: at level 0 always go and charge, not learned]"), "{r}");
     }
 }

@@ -149,6 +149,34 @@ impl VoltageMap {
     }
 }
 
+/// How the energy level acts on the robot (not in the simulation): the rules it keeps outside
+/// the learning ([`crate::energy::Rule`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OnRobotParams {
+    /// Once docked, the robot stays until the battery reaches this level (6: full); from there
+    /// the table decides. 1..=6 (at level 0 the robot always goes and charges).
+    pub charge_until: u8,
+}
+
+impl Default for OnRobotParams {
+    fn default() -> Self {
+        OnRobotParams { charge_until: MAX_LEVEL }
+    }
+}
+
+impl Validate for OnRobotParams {
+    fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        if !(1..=MAX_LEVEL).contains(&self.charge_until) {
+            return Err(ConfigError::new(
+                join(p, "charge_until"),
+                format!("{} is outside [1, {MAX_LEVEL}]", self.charge_until),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// `config/energy.yaml`: everything the energy level is configured by.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -156,13 +184,15 @@ pub struct EnergyConfig {
     pub learning: LearningParams,
     pub environment: EnvironmentParams,
     pub voltage_map: VoltageMap,
+    pub on_robot: OnRobotParams,
 }
 
 impl Validate for EnergyConfig {
     fn validate(&self, p: &str) -> Result<(), ConfigError> {
         self.learning.validate(&join(p, "learning"))?;
         self.environment.validate(&join(p, "environment"))?;
-        self.voltage_map.validate(&join(p, "voltage_map"))
+        self.voltage_map.validate(&join(p, "voltage_map"))?;
+        self.on_robot.validate(&join(p, "on_robot"))
     }
 }
 
@@ -230,5 +260,11 @@ mod tests {
         let mut c = EnergyConfig::default();
         c.learning.discount = 1.5;
         assert_eq!(c.validate("energy").unwrap_err().key, "energy.learning.discount");
+        for bad in [0, MAX_LEVEL + 1] {
+            let mut c = EnergyConfig::default();
+            c.on_robot.charge_until = bad;
+            assert_eq!(c.validate("energy").unwrap_err().key, "energy.on_robot.charge_until", "{bad}");
+        }
+        assert_eq!(EnergyConfig::default().on_robot.charge_until, MAX_LEVEL, "charge to full by default");
     }
 }

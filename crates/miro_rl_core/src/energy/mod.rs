@@ -23,7 +23,7 @@ use crate::table_file::{TableFile, TableKind};
 /// The energy level's words (defined in [`crate::vocab`]).
 pub use crate::vocab::{EnergyAction, Mode};
 pub use analysis::{crossing, paper_inversion, playing_q, threshold, threshold_level, Preferred, Threshold};
-pub use config::{EnergyConfig, EnergyFile, EnvironmentParams, LearningParams, VoltageMap};
+pub use config::{EnergyConfig, EnergyFile, EnvironmentParams, LearningParams, OnRobotParams, VoltageMap};
 pub use env::{EnergyEnv, Transition};
 pub use online::{decide, Decision, OnlineConfig, OnlineEnergy, OnlineStatus, Rule, Step};
 pub use tracker::LevelTracker;

@@ -29,8 +29,12 @@ fn stale_battery_data_keeps_the_decision_and_learns_nothing() {
     assert_eq!((s.decision.mode, s.decision.level), (Mode::Charging, 2));
     assert_eq!(o.updates(), 0);
     assert!(!o.is_stale());
-    // Learning goes on from the fresh data.
+    // Learning goes on from the fresh data (the stay at the dock below charge_until is a rule's,
+    // not learned; the play step after it is).
     o.reading(5.3, &mut rng).unwrap();
+    assert_eq!(o.updates(), 0);
+    o.set_mode(Mode::Playing, &mut rng).unwrap();
+    o.reading(4.5, &mut rng).unwrap();
     assert_eq!(o.updates(), 1);
 }
 

@@ -23,12 +23,41 @@ pub struct Trained {
     pub final_epsilon: f64,
 }
 
-/// Trains a fresh table with epsilon-greedy Q-learning, as the paper's simulation does.
+/// Trains a fresh table with epsilon-greedy Q-learning, as the paper's simulation does, then
+/// the charging rows that simulation leaves untrained ([`train_charging_rows`]).
 pub fn train<R: Rng + ?Sized>(cfg: &EnergyConfig, rng: &mut R) -> Trained {
     let mut table = QTable::new(2 * LEVELS, 2);
     let mut stats = Vec::with_capacity(cfg.learning.episodes as usize);
     let final_epsilon = train_into(&mut table, cfg, rng, |s| stats.push(s));
+    train_charging_rows(&mut table, cfg, rng);
     Trained { table, episodes: stats, final_epsilon }
+}
+
+/// Simulated steps taken from each untrained charging value by [`train_charging_rows`].
+pub const CHARGING_ROW_STEPS: u32 = 200;
+
+/// Trains every value of the charging rows that the paper's episodes never updated (still
+/// exactly 0). The episodes start playing at level 6, and a step at the dock gains
+/// `charge_levels_per_step` levels, so with 2 the robot is never docked at levels 0-2 in
+/// simulation; on the robot it is (after the safety rule, a restart, a person's help). Each such
+/// value gets [`CHARGING_ROW_STEPS`] Q-updates from simulated steps taken from that state, from
+/// full down (a step at the dock leads up, to a row done already), bootstrapping on the trained
+/// table. The playing rows, the paper's result, are not touched.
+pub fn train_charging_rows<R: Rng + ?Sized>(table: &mut QTable, cfg: &EnergyConfig, rng: &mut R) {
+    let l = &cfg.learning;
+    for level in (0..=MAX_LEVEL).rev() {
+        let s = super::state_index(Mode::Charging, level);
+        let untrained: Vec<usize> = (0..2).filter(|&a| table.get(s, a) == 0.0).collect();
+        for _ in 0..CHARGING_ROW_STEPS {
+            for &a in &untrained {
+                let mut env = EnergyEnv::new(cfg.environment.clone());
+                env.mode = Mode::Charging;
+                env.level = level;
+                let t = env.step(EnergyAction::from_index(a), rng);
+                table.update(s, a, t.reward, (!t.terminal).then_some(t.next_state), l.learning_rate, l.discount);
+            }
+        }
+    }
 }
 
 /// Trains `table` in place, calling `on_episode` after every episode; returns the final epsilon.
@@ -242,6 +271,41 @@ mod tests {
                 let generic = run_bits(cfg, seed, |t, c, r, f| train_generic(t, c, r, f));
                 assert!(fast == generic, "seed {seed}, {cfg:?}");
             }
+        }
+    }
+
+    #[test]
+    fn every_reachable_row_is_trained() {
+        // Issue 14: with charge_levels_per_step 2 the rows charging/0-2 were never trained, and a
+        // tie there kept whatever was in force. playing/0 is the safety rule's (and terminal).
+        for k in 1..=MAX_LEVEL {
+            let mut cfg = EnergyConfig::default();
+            cfg.environment.charge_levels_per_step = k;
+            for seed in 0..20 {
+                let t = train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed)).table;
+                for s in 1..2 * LEVELS {
+                    let row = t.row(s);
+                    assert!(row[0] != 0.0 && row[1] != 0.0, "k {k}, seed {seed}: row {s} untrained: {row:?}");
+                }
+                // Docked at level 0 (where play is a depletion) the trained table stays to charge.
+                let s = crate::energy::state_index(Mode::Charging, 0);
+                assert_eq!(t.greedy(s), EnergyAction::GoToDock as usize, "k {k}, seed {seed}: {:?}", t.row(s));
+            }
+        }
+    }
+
+    #[test]
+    fn the_charging_pass_leaves_the_playing_rows_alone() {
+        let cfg = EnergyConfig::default();
+        let mut table = QTable::new(2 * LEVELS, 2);
+        train_into(&mut table, &cfg, &mut Xoshiro256PlusPlus::seed_from_u64(5), |_| {});
+        let t = train(&cfg, &mut Xoshiro256PlusPlus::seed_from_u64(5)).table;
+        for s in 0..LEVELS {
+            assert_eq!(table.row(s), t.row(s));
+        }
+        let visited = (LEVELS..2 * LEVELS).filter(|&s| table.row(s).iter().all(|v| *v != 0.0));
+        for s in visited {
+            assert_eq!(table.row(s), t.row(s), "a trained charging row changed");
         }
     }
 
