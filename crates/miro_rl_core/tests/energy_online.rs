@@ -1,6 +1,8 @@
-//! Online energy learning on a simulated battery (issue 14 item 1): a robot learning online never
-//! runs flat, and still learns (its threshold stays within a level of the one trained in
-//! simulation). Seeded; the soak itself is `miro_rl_core::energy::soak`.
+//! Online energy learning on the core's simulated battery (issue 14 item 1): a robot learning
+//! online never runs flat, and still learns (its threshold stays within a level of the one
+//! trained in simulation). Seeded, on simulated time (no clock); the soak itself is
+//! `miro_rl_core::energy::soak`, and `cargo run -p miro_rl_core --example energy_soak` prints
+//! its figures.
 
 use miro_rl_core::energy::soak::{soak, LinearBattery, SoakConfig, SoakReport};
 use miro_rl_core::energy::{self, EnergyConfig, OnlineConfig, OnlineEnergy};
@@ -8,15 +10,13 @@ use miro_rl_core::time::RosTime;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-fn run(seed: u64, hours: f64, online: OnlineConfig) -> (SoakReport, Option<u8>) {
+fn run(seed: u64, soak_cfg: &SoakConfig, online: OnlineConfig) -> (SoakReport, Option<u8>) {
     let cfg = EnergyConfig::default();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let trained = energy::train(&cfg, &mut rng).table;
     let sim_threshold = energy::threshold_level(&trained);
     let mut o = OnlineEnergy::new(trained, cfg, online, 200);
-    let mut battery = LinearBattery::default();
-    let soak_cfg = SoakConfig { hours, ..Default::default() };
-    let r = soak(&mut o, &mut battery, &soak_cfg, RosTime::from_secs(1_000.0), &mut rng);
+    let r = soak(&mut o, &mut LinearBattery::default(), soak_cfg, RosTime::from_secs(1_000.0), &mut rng);
     (r, sim_threshold)
 }
 
@@ -24,20 +24,46 @@ fn learning() -> OnlineConfig {
     OnlineConfig { learn_online: true, ..OnlineConfig::default() }
 }
 
+fn check(seed: u64, r: &SoakReport, sim: Option<u8>) {
+    println!("seed {seed}: {r:?}, trained threshold {sim:?}");
+    assert_eq!(r.flat_seconds, 0.0, "seed {seed}: flat {} s ({r:?})", r.flat_seconds);
+    let (learned, sim) = (r.threshold.expect("a threshold"), sim.expect("a trained threshold"));
+    assert!(learned.abs_diff(sim) <= 1, "seed {seed}: learned {learned}, trained {sim}");
+    assert!(r.updates > 100, "seed {seed}: it learned ({r:?})");
+    assert!(r.play_hours_per_charge() > 3.0, "seed {seed}: {r:?}");
+}
+
 #[test]
 fn learning_online_never_runs_flat_and_keeps_the_threshold() {
     for seed in 0..5 {
-        let (r, sim) = run(seed, 100.0, learning());
-        println!("seed {seed}: {r:?}, trained threshold {sim:?}");
-        assert_eq!(r.flat_seconds, 0.0, "seed {seed}: flat {} s ({r:?})", r.flat_seconds);
-        let (learned, sim) = (r.threshold.expect("a threshold"), sim.expect("a trained threshold"));
-        assert!(learned.abs_diff(sim) <= 1, "seed {seed}: learned {learned}, trained {sim}");
-        assert!(r.play_hours_per_charge() > 1.0, "seed {seed}: {r:?}");
+        let (r, sim) = run(seed, &SoakConfig::default(), learning());
+        check(seed, &r, sim);
+    }
+}
+
+#[test]
+fn restarts_do_not_make_it_run_flat() {
+    // Issue 14: restarts amplified the causes (a restart docked at a low level, the step under
+    // way and the measured step time lost).
+    let c = SoakConfig { restart_every: Some(2.7 * 3600.0), ..Default::default() };
+    for seed in 0..5 {
+        let (r, sim) = run(seed, &c, learning());
+        assert!(r.restarts >= 30);
+        check(seed, &r, sim);
+    }
+}
+
+#[test]
+fn exploring_hard_does_not_make_it_run_flat() {
+    let online = OnlineConfig { online_epsilon: 0.3, ..learning() };
+    for seed in 0..5 {
+        let (r, _) = run(seed, &SoakConfig::default(), online.clone());
+        assert_eq!(r.flat_seconds, 0.0, "seed {seed}: {r:?}");
     }
 }
 
 #[test]
 fn the_frozen_table_never_runs_flat() {
-    let (r, _) = run(0, 100.0, OnlineConfig::default());
-    assert_eq!(r.flat_seconds, 0.0, "{r:?}");
+    let (r, sim) = run(0, &SoakConfig::default(), OnlineConfig::default());
+    assert_eq!((r.flat_seconds, r.updates, r.threshold), (0.0, 0, sim), "{r:?}");
 }

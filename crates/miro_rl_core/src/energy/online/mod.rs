@@ -327,7 +327,8 @@ impl OnlineEnergy {
         let level = self.tracker.level()?;
         let (mode, now) = (self.mode, self.now);
         let playing = self.step.is_some_and(|s| s.action == EnergyAction::Play && s.arrived) && !mode_changed;
-        self.clock.observe(playing && mode == Mode::Playing, level, now);
+        let voltage = self.tracker.voltage().unwrap_or(f64::NAN);
+        self.clock.observe(playing && mode == Mode::Playing, level, voltage, now, &self.cfg.voltage_map);
         if mode == Mode::Charging || level > 0 {
             // Back at the dock (or the battery back above level 0): the depletion is learned,
             // with every step counted until now.
