@@ -5,8 +5,9 @@
 //! its figures.
 
 use miro_rl_core::energy::soak::{soak, LinearBattery, SoakConfig, SoakReport};
-use miro_rl_core::energy::{self, EnergyConfig, OnlineConfig, OnlineEnergy};
+use miro_rl_core::energy::{self, state_index, EnergyAction, EnergyConfig, Mode, OnlineConfig, OnlineEnergy, Rule};
 use miro_rl_core::time::RosTime;
+use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -66,4 +67,69 @@ fn exploring_hard_does_not_make_it_run_flat() {
 fn the_frozen_table_never_runs_flat() {
     let (r, sim) = run(0, &SoakConfig::default(), OnlineConfig::default());
     assert_eq!((r.flat_seconds, r.updates, r.threshold), (0.0, 0, sim), "{r:?}");
+}
+
+#[derive(Debug, Clone)]
+enum Input {
+    /// A reading this many seconds after the last.
+    Reading(f64, f64),
+    Mode(Mode),
+    Frozen(bool),
+    Stale(bool),
+}
+
+fn input() -> impl Strategy<Value = Input> {
+    prop_oneof![
+        8 => (3.9..5.6f64, 0.0..2000.0f64).prop_map(|(v, dt)| Input::Reading(v, dt)),
+        2 => prop_oneof![Just(Mode::Playing), Just(Mode::Charging)].prop_map(Input::Mode),
+        1 => any::<bool>().prop_map(Input::Frozen),
+        1 => any::<bool>().prop_map(Input::Stale),
+    ]
+}
+
+proptest! {
+    #![proptest_config(miro_testkit::proptest_config(200, 0x656e_6572_6779))]
+
+    /// Whatever comes, every decision at level 0 is the safety rule's (go and charge), no
+    /// decision of a rule is an exploration, and no row a rule decides in is ever learned.
+    #[test]
+    fn at_level_0_the_safety_rule_decides_and_is_never_learned(
+        seq in prop::collection::vec(input(), 1..300),
+        epsilon in 0.0..=1.0f64,
+        seed in any::<u64>(),
+    ) {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let table = energy::train(&EnergyConfig::default(), &mut rng).table;
+        let before = table.clone();
+        let online = OnlineConfig { learn_online: true, online_epsilon: epsilon, ..OnlineConfig::default() };
+        let mut o = OnlineEnergy::new(table, EnergyConfig::default(), online, 200);
+        let mut t = 0.0;
+        for i in seq {
+            let step = match i {
+                Input::Reading(v, dt) => {
+                    t += dt;
+                    o.reading_at(v, RosTime::from_secs(t), &mut rng)
+                }
+                Input::Mode(m) => o.set_mode(m, &mut rng),
+                Input::Frozen(f) => {
+                    o.set_frozen(f);
+                    None
+                }
+                Input::Stale(s) => o.set_stale(s, &mut rng),
+            };
+            if let Some(s) = step {
+                let d = s.decision;
+                if d.level == 0 {
+                    prop_assert_eq!((d.action, d.rule), (EnergyAction::GoToDock, Some(Rule::Safety)), "{}", s.reason);
+                }
+                if d.rule.is_some() {
+                    prop_assert!(!d.explored && d.action == EnergyAction::GoToDock, "{}", s.reason);
+                }
+            }
+            prop_assert!(o.table().is_finite());
+            for mode in [Mode::Playing, Mode::Charging] {
+                prop_assert_eq!(o.table().row(state_index(mode, 0)), before.row(state_index(mode, 0)));
+            }
+        }
+    }
 }

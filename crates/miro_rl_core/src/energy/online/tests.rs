@@ -4,7 +4,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::*;
-use crate::energy::{train, VoltageMap};
+use crate::energy::{state_index, train, VoltageMap, MAX_LEVEL};
 
 /// Every reading its own level (no filter, no hysteresis).
 fn online(learn_online: bool, online_epsilon: f64) -> OnlineConfig {
