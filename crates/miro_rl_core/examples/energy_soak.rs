@@ -2,7 +2,9 @@
 //! simulated battery ([`miro_rl_core::energy::soak`]), seeds x simulated hours, against the
 //! threshold the same seed trains in simulation. Simulated time: it runs in about a second.
 //!
-//!   cargo run -p miro_rl_core --example energy_soak [-- SEEDS HOURS [RESTART_HOURS]]
+//!   cargo run -p miro_rl_core --example energy_soak [-- SEEDS HOURS [RESTART_HOURS [DRIVE_SECONDS]]]
+//!
+//! RESTART_HOURS 0: no restarts. DRIVE_SECONDS: battery seconds the drive to the dock takes (120).
 
 use miro_rl_core::energy::soak::{soak, LinearBattery, SoakConfig};
 use miro_rl_core::energy::{self, EnergyConfig, OnlineConfig, OnlineEnergy};
@@ -11,12 +13,16 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 fn main() {
-    let args: Vec<f64> =
-        std::env::args().skip(1).map(|a| a.parse().expect("numbers: SEEDS HOURS [RESTART_HOURS]")).collect();
+    let args: Vec<f64> = std::env::args()
+        .skip(1)
+        .map(|a| a.parse().expect("numbers: SEEDS HOURS [RESTART_HOURS [DRIVE_SECONDS]]"))
+        .collect();
     let seeds = args.first().copied().unwrap_or(5.0) as u64;
     let hours = args.get(1).copied().unwrap_or(100.0);
-    let restart_every = args.get(2).map(|h| h * 3600.0);
-    let soak_cfg = SoakConfig { hours, restart_every, ..Default::default() };
+    let restart_every = args.get(2).filter(|h| **h > 0.0).map(|h| h * 3600.0);
+    let d = SoakConfig::default();
+    let soak_cfg =
+        SoakConfig { hours, restart_every, drive_seconds: args.get(3).copied().unwrap_or(d.drive_seconds), ..d };
     let online = OnlineConfig { learn_online: true, ..OnlineConfig::default() };
     println!("{soak_cfg:?}\n{online:?}\n{:?}", LinearBattery::default());
     println!(

@@ -34,7 +34,7 @@ pub fn train<R: Rng + ?Sized>(cfg: &EnergyConfig, rng: &mut R) -> Trained {
 }
 
 /// Simulated steps taken from each untrained charging value by [`train_charging_rows`].
-pub const CHARGING_ROW_STEPS: u32 = 200;
+pub const CHARGING_ROW_STEPS: u32 = 100;
 
 /// Trains every value of the charging rows that the paper's episodes never updated (still
 /// exactly 0). The episodes start playing at level 6, and a step at the dock gains

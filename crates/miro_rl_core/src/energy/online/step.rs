@@ -113,6 +113,10 @@ impl OnlineEnergy {
         if left {
             return Ending::Decide;
         }
+        if st.action == EnergyAction::Play && level == 0 && mode == Mode::Charging {
+            // Still on the dock, not yet off to play, and at level 0: the safety rule decides.
+            return Ending::Decide;
+        }
         match st.action {
             EnergyAction::Play if mode == Mode::Playing && (level_changed || time_up) => Ending::Complete,
             EnergyAction::Play => Ending::Continue,

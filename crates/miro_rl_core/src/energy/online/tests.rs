@@ -358,3 +358,14 @@ fn the_clock_going_back_ends_no_step() {
     assert_eq!(o.updates(), n, "no step spans the jump back");
     assert!(o.reading_at(4.65, RosTime::from_secs(f64::NAN), &mut rng).is_none());
 }
+
+#[test]
+fn a_robot_waiting_to_leave_the_dock_at_level_0_is_kept_there() {
+    let mut rng = rng();
+    let mut o = OnlineEnergy::new(trained(0), EnergyConfig::default(), online(true, 0.0), 200);
+    o.set_mode(Mode::Charging, &mut rng);
+    assert_eq!(o.reading(5.3, &mut rng).unwrap().decision.action, EnergyAction::Play);
+    // Not off the dock yet (the mode is still charging), and the battery reads level 0.
+    let s = o.reading(4.1, &mut rng).unwrap();
+    assert_eq!((s.decision.action, s.decision.rule), (EnergyAction::GoToDock, Some(Rule::Safety)));
+}
