@@ -6,6 +6,17 @@ use resvg::usvg;
 /// The family the plots ask for first (Debian's `fonts-dejavu-core`).
 const PREFERRED_FAMILY: &str = "DejaVu Sans";
 
+/// Why an SVG could not become a PNG.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("cannot read the SVG")]
+    Svg(#[source] usvg::Error),
+    #[error("cannot make a {0}x{1} picture")]
+    Size(u32, u32),
+    #[error("cannot encode the PNG")]
+    Encode(#[source] Box<dyn std::error::Error + Send + Sync>),
+}
+
 /// A rendered PNG and anything the caller should warn about.
 #[derive(Debug, Clone)]
 pub struct Png {
@@ -15,7 +26,7 @@ pub struct Png {
 
 /// Renders `svg` to PNG at `scale` (2.0 gives a sharp picture at twice the SVG's size).
 /// Without any system font the picture is still drawn, without its text, and a warning says so.
-pub fn svg_to_png(svg: &str, scale: f32) -> Result<Png, String> {
+pub fn svg_to_png(svg: &str, scale: f32) -> Result<Png, RenderError> {
     let mut opt = usvg::Options::default();
     let mut warnings = Vec::new();
     {
@@ -35,12 +46,12 @@ pub fn svg_to_png(svg: &str, scale: f32) -> Result<Png, String> {
             }
         }
     }
-    let tree = usvg::Tree::from_str(svg, &opt).map_err(|e| format!("cannot read the SVG: {e}"))?;
+    let tree = usvg::Tree::from_str(svg, &opt).map_err(RenderError::Svg)?;
     let size = tree.size();
     let (w, h) = ((size.width() * scale).ceil() as u32, (size.height() * scale).ceil() as u32);
-    let mut pixmap = Pixmap::new(w.max(1), h.max(1)).ok_or_else(|| format!("cannot make a {w}x{h} picture"))?;
+    let mut pixmap = Pixmap::new(w.max(1), h.max(1)).ok_or(RenderError::Size(w, h))?;
     resvg::render(&tree, Transform::from_scale(scale, scale), &mut pixmap.as_mut());
-    let bytes = pixmap.encode_png().map_err(|e| format!("cannot encode the PNG: {e}"))?;
+    let bytes = pixmap.encode_png().map_err(|e| RenderError::Encode(e.into()))?;
     Ok(Png { bytes, warnings })
 }
 
@@ -57,6 +68,8 @@ mod tests {
 
     #[test]
     fn bad_svg_is_an_error() {
-        assert!(svg_to_png("<not svg", 1.0).is_err());
+        let e = svg_to_png("<not svg", 1.0).unwrap_err();
+        assert!(matches!(e, RenderError::Svg(_)), "{e:?}");
+        assert!(miro_rl_core::error::Chain(&e).to_string().starts_with("cannot read the SVG: "), "{e}");
     }
 }

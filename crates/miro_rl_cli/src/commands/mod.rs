@@ -87,8 +87,9 @@ pub fn write_plot(target: &PlotTarget, figure: &Figure, io: &mut Io<'_>) -> Resu
     let bytes = match target.format {
         PlotFormat::Svg => svg.into_bytes(),
         PlotFormat::Png => {
-            let png = crate::render::svg_to_png(&svg, 2.0)
-                .map_err(|e| CliError::failure(format!("{}: {e}", target.path.display())))?;
+            let png = crate::render::svg_to_png(&svg, 2.0).map_err(|e| {
+                CliError::failure(format!("{}: {}", target.path.display(), miro_rl_core::error::Chain(&e)))
+            })?;
             for w in &png.warnings {
                 io.warn(w);
             }
