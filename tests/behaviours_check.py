@@ -10,32 +10,21 @@ import unittest
 import rospy
 import rostest
 from geometry_msgs.msg import Pose2D
-from miro_rl_msgs.msg import BehaviourStatus, MotionState, Sound
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
+from miro_rl_msgs.msg import MotionState, Sound
 from std_msgs.msg import Float32MultiArray
 
-from helpers import DEG, report, Actions, Latest, odom_pose, publisher as pub, wait_for, wrap
+from helpers import DEG, report, Latest, Robot, publisher as pub, wait_for, wrap
 
 
-class Behaviours(unittest.TestCase):
+class Behaviours(Robot, unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.status = Latest("behaviour/status", BehaviourStatus)
+        cls.watch_robot()
         cls.motion = Latest("motion_state", MotionState)
-        cls.odom = Latest("/miro/sensors/odom", Odometry)
-        cls.joints = Latest("/miro/sensors/kinematic_joints", JointState)
         cls.sound = Latest("sound", Sound)
-        cls.actions = Actions(cls.status)
         cls.teleport = pub("mock/teleport", Pose2D)
         cls.set_ball = pub("mock/set_ball", Float32MultiArray)
-        assert wait_for(lambda: cls.status.msg and cls.odom.msg and cls.joints.msg, 30), "no status, odom or joints"
-
-    def act(self, action):
-        return self.actions.send(action)
-
-    def pose(self):
-        return odom_pose(self.odom.msg)
+        assert wait_for(cls.robot_ready, 30), "no status, odom or joints"
 
     def outcome(self, since, label, timeout):
         return wait_for(lambda: [m for _, m in self.status.all[since:] if m.last_outcome == label], timeout)

@@ -18,12 +18,10 @@ import unittest
 import rospy
 import rostest
 from geometry_msgs.msg import Pose2D
-from miro_rl_msgs.msg import AudioLevel, Ball, BehaviourStatus, Faces, Sound
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
+from miro_rl_msgs.msg import AudioLevel, Ball, Faces, Sound
 from std_msgs.msg import Float32MultiArray, String
 
-from helpers import DEG, publisher, report, Actions, Latest, odom_pose, wait_for, wrap, yaw
+from helpers import DEG, publisher, report, Latest, Robot, wait_for, wrap, yaw
 
 DIVERGENCE = 27.0 * DEG  # miro_e::percept::CAMERA_DIVERGENCE: each camera looks out to its side
 CAMERA_HEIGHT = 0.3      # miro_e::view: the cameras above the floor, and ahead of the body centre
@@ -41,32 +39,22 @@ def percentile(xs, p):
     return xs[min(len(xs) - 1, int(p * len(xs)))] if xs else float("nan")
 
 
-class FaceTracking(unittest.TestCase):
+class FaceTracking(Robot, unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.t_start = time.time()
-        cls.status = Latest("behaviour/status", BehaviourStatus)
+        cls.watch_robot()
         cls.faces = Latest("faces", Faces)
         cls.ball = Latest("ball", Ball)
         cls.sound = Latest("sound", Sound)
         cls.level = Latest("audio_level", AudioLevel)
         cls.world_ball = Latest("mock/ball", Float32MultiArray)
-        cls.odom = Latest("/miro/sensors/odom", Odometry)
-        cls.joints = Latest("/miro/sensors/kinematic_joints", JointState)
-        cls.actions = Actions(cls.status)
         cls.present = publisher("mock/present", String, latch=True)
         cls.teleport = publisher("mock/teleport", Pose2D)
-        ok = wait_for(lambda: cls.status.msg and cls.odom.msg and cls.joints.msg and cls.faces.count > 10
-                      and cls.ball.count > 10 and cls.level.msg, 60)
+        ok = wait_for(lambda: cls.robot_ready() and cls.faces.count > 10 and cls.ball.count > 10 and cls.level.msg, 60)
         assert ok, "no status, odom, joints, faces, ball or audio_level (faces %d, ball %d)" % (
             cls.faces.count, cls.ball.count)
         report("face_tracking: up after %.1f s" % (time.time() - cls.t_start))
-
-    def act(self, action):
-        return self.actions.send(action)
-
-    def pose(self):
-        return odom_pose(self.odom.msg)
 
     def statuses(self, since):
         return [m for _, m in self.status.all[since:]]

@@ -6,7 +6,9 @@ import sys
 import time
 
 import rospy
-from miro_rl_msgs.msg import EngagementAction
+from miro_rl_msgs.msg import BehaviourStatus, EngagementAction
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
 
 DEG = math.pi / 180.0
 
@@ -96,3 +98,27 @@ class Actions:
         n = self.status.count
         self.pub.publish(EngagementAction(seq=self.seq, action=action))
         return n
+
+
+class Robot:
+    """A mixin for the behaviour tests' classes: `watch_robot()` (in setUpClass) subscribes to the
+    bridge's behaviour status and the robot's odometry and joints, and sets up `act` and `pose`."""
+
+    @classmethod
+    def watch_robot(cls):
+        cls.status = Latest("behaviour/status", BehaviourStatus)
+        cls.odom = Latest("/miro/sensors/odom", Odometry)
+        cls.joints = Latest("/miro/sensors/kinematic_joints", JointState)
+        cls.actions = Actions(cls.status)
+
+    @classmethod
+    def robot_ready(cls):
+        return cls.status.msg and cls.odom.msg and cls.joints.msg
+
+    def act(self, action):
+        """Sends an engagement action; returns the status count before it."""
+        return self.actions.send(action)
+
+    def pose(self):
+        """(x, y, heading) from the latest odometry."""
+        return odom_pose(self.odom.msg)
