@@ -64,11 +64,18 @@ fn no_source_file_is_over_450_lines_before_its_tests() {
 fn no_crate_but_the_nodes_has_a_ros_crate_in_its_dependency_tree() {
     let root = repo_root();
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| env!("CARGO").to_string());
-    let out = Command::new(&cargo)
-        .args(["metadata", "--format-version", "1", "--locked", "--manifest-path"])
-        .arg(root.join("Cargo.toml"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {cargo} metadata: {e}"));
+    // The tree as this machine builds it (what the nodes run on): packages for other platforms need
+    // not be fetched.
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let host = Command::new(&rustc).arg("-vV").output().ok().and_then(|o| {
+        String::from_utf8_lossy(&o.stdout).lines().find_map(|l| l.strip_prefix("host: ").map(str::to_string))
+    });
+    let mut cmd = Command::new(&cargo);
+    cmd.args(["metadata", "--format-version", "1", "--locked", "--manifest-path"]).arg(root.join("Cargo.toml"));
+    if let Some(host) = &host {
+        cmd.args(["--filter-platform", host]);
+    }
+    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {cargo} metadata: {e}"));
     assert!(out.status.success(), "cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
     let meta: serde_json::Value = serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON");
     let graph = deps::Graph::from_metadata(&meta).unwrap();
