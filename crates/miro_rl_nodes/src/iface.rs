@@ -102,13 +102,7 @@ pub struct TopicDoc {
 impl TopicDoc {
     /// The row for a topic `spec` of message type `T`.
     pub fn topic<T: rosrust::Message>(dir: Dir, spec: &Spec<T>) -> Self {
-        TopicDoc {
-            dir,
-            name: spec.doc_name(),
-            ty: T::msg_type(),
-            latched: spec.latched,
-            about: spec.about.to_string(),
-        }
+        TopicDoc { dir, name: spec.doc_name(), ty: T::msg_type(), latched: spec.latched, about: spec.about.to_string() }
     }
 }
 
@@ -141,9 +135,26 @@ pub fn flatten(prefix: &str, value: &serde_yaml::Value, out: &mut Vec<(String, S
                 flatten(&key, v, out);
             }
         }
-        leaf => {
-            let text = serde_json::to_string(leaf).unwrap_or_else(|_| format!("{leaf:?}"));
-            out.push((prefix.to_string(), text));
+        leaf => out.push((prefix.to_string(), leaf_text(leaf))),
+    }
+}
+
+/// A leaf as JSON, with an `f32` field's value written as the `f32` it is (`0.3`, not
+/// `0.30000001192092896`: serde widens it to `f64` on the way).
+fn leaf_text(leaf: &serde_yaml::Value) -> String {
+    match leaf {
+        serde_yaml::Value::Number(n) if n.is_f64() => {
+            let v = n.as_f64().unwrap_or(f64::NAN);
+            let narrow = v as f32;
+            if f64::from(narrow) == v && format!("{narrow:?}").len() < format!("{v:?}").len() {
+                format!("{narrow:?}")
+            } else {
+                serde_json::to_string(&v).unwrap_or_else(|_| format!("{v:?}"))
+            }
         }
+        serde_yaml::Value::Sequence(items) => {
+            format!("[{}]", items.iter().map(leaf_text).collect::<Vec<_>>().join(","))
+        }
+        other => serde_json::to_string(other).unwrap_or_else(|_| format!("{other:?}")),
     }
 }
