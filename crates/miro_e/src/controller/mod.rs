@@ -43,7 +43,7 @@ use crate::safety::Safety;
 pub use config::{AvoidConfig, BallConfig, ControllerConfig, FaceConfig, HeadConfig, SoundConfig};
 use dock::DockPhase;
 pub use events::{Activity, Event, Failure, Input, Outcome, OutcomeResult, Success};
-use placement::HISTORY;
+use placement::{remember, HISTORY};
 
 /// One frame for MiRo-E's control topics, inside the limits.
 pub type ControlFrame = Command;

@@ -100,6 +100,7 @@ impl Controller {
             self.run.settled_since = None;
             self.run.succeeded = false;
         }
+    }
 }
 
 #[cfg(test)]

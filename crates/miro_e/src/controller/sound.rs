@@ -9,6 +9,7 @@ impl Controller {
     pub(super) fn sound_target(&self) -> Option<f64> {
         let (phi, at) = self.sound?;
         (at >= self.run.since - self.cfg.sound.memory).then_some(phi)
+    }
 
     pub(super) fn advance_sound(&mut self, now: f64, out: &mut Vec<Event>) {
         let Some(phi) = self.sound_target() else { return };
