@@ -12,7 +12,6 @@ pub(super) enum DockPhase {
     Skirt { x: f64, y: f64, until: f64 },
 }
 
-
 impl Controller {
     /// The heading error towards the dock, steering past remembered obstacle points on the
     /// avoiding side: a point closer than the dock whose `clearance` circle the straight way

@@ -1,6 +1,6 @@
 //! The frame each behaviour sends (wheels, head, cosmetic joints, LEDs), through safety last.
 
-use super::{Controller, ControlFrame, DockPhase, DEG, YAW};
+use super::{ControlFrame, Controller, DockPhase, DEG, YAW};
 use crate::behaviour::{Behaviour, Command};
 use crate::limits::{illum_word, COSMETIC_DEFAULT, JOINT_DEFAULT};
 use crate::percept::wrap;

@@ -275,7 +275,6 @@ impl Controller {
         }
     }
 
-
     /// The ball or face the behaviour follows.
     fn target(&self) -> Option<&Seen> {
         match self.behaviour {

@@ -5,7 +5,6 @@ use super::{Controller, Event, Failure, OutcomeResult, Success};
 use crate::behaviour::Behaviour;
 
 impl Controller {
-
     /// Track ball and detect face: in sight, lost, search, success and failure.
     pub(super) fn advance_seek(&mut self, now: f64, out: &mut Vec<Event>) {
         let ball = self.behaviour == Behaviour::TrackBall;

@@ -4,7 +4,6 @@ use super::{Controller, Event, OutcomeResult, Success};
 use crate::percept::wrap;
 
 impl Controller {
-
     /// The sound the behaviour responds to, if any.
     pub(super) fn sound_target(&self) -> Option<f64> {
         let (phi, at) = self.sound?;

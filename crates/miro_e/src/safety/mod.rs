@@ -17,7 +17,6 @@
 //! Freshness is measured on the caller's clock (`now` when a reading was handed over), not on
 //! the readings' own stamps, which may come from another clock.
 
-
 mod types;
 
 use crate::behaviour::Command;
