@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use miro_e::behaviour::{Behaviour, Pose};
 use miro_e::controller::{Controller, ControllerConfig, Event, Input};
 use miro_e::sim::{Mover, Obstacle, Sim, SimConfig};
+use miro_rl_core::time::{RosTime, WallTime};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -26,30 +27,32 @@ fn run(b: Behaviour, ticks: u64) -> (Duration, u64) {
     let mut inputs = 0;
     let mut t = 0.0;
     let start = Instant::now();
-    ctl.handle(Input::SetBehaviour(b), t, &mut events);
+    ctl.handle(Input::SetBehaviour(b), WallTime::from_secs(t), &mut events);
     spent += start.elapsed();
     for tick in 0..ticks {
-        // Gather this tick's inputs outside the timed part.
+        // Gather this tick's inputs outside the timed part (the sim's robot time and the wall
+        // clock run together here).
+        let (stamp, now) = (RosTime::from_secs(t), WallTime::from_secs(t));
         let mut batch = vec![
-            Input::Odom(sim.odom(t)),
-            Input::Joints(sim.joint_reading(t)),
-            Input::Cliff(sim.cliff(t)),
-            Input::Sonar(sim.sonar(t)),
+            Input::Odom(sim.odom(stamp)),
+            Input::Joints(sim.joint_reading(stamp)),
+            Input::Cliff(sim.cliff(stamp)),
+            Input::Sonar(sim.sonar(stamp)),
         ];
         if tick % 3 == 0 {
-            batch.extend(sim.ball_percept(t, &mut rng).map(Input::Ball));
-            batch.extend(sim.face_percept(t, &mut rng).map(Input::Face));
+            batch.extend(sim.ball_percept(stamp, &mut rng).map(Input::Ball));
+            batch.extend(sim.face_percept(stamp, &mut rng).map(Input::Face));
         }
         if tick % 200 == 0 {
-            batch.push(Input::Sound(sim.sound_from(-1.0, (tick as f64).sin(), t)));
+            batch.push(Input::Sound(sim.sound_from(-1.0, (tick as f64).sin(), stamp)));
         }
         batch.push(Input::Tick);
         inputs += batch.len() as u64;
         let start = Instant::now();
         for i in batch {
-            ctl.handle(i, t, &mut events);
+            ctl.handle(i, now, &mut events);
         }
-        let frame = ctl.control(t);
+        let frame = ctl.control(now);
         spent += start.elapsed();
         black_box(&events);
         events.clear();

@@ -1,12 +1,13 @@
 //! What the controller perceives: the vision and hearing nodes' percepts, and the robot's own
-//! sensor readings, each with the time it was taken (seconds, any clock the caller uses).
+//! sensor readings, each stamped with the robot (ROS) time it was taken ([`RosTime`]: the
+//! header stamp). The controller places percepts against readings by these stamps; when they
+//! arrived is the caller's wall clock, handed in separately.
 //!
 //! Frames: REP 103 throughout: x forward, y left, angles positive to the left (anticlockwise
 //! seen from above). A camera percept's bearing is in that camera's frame; [`body_bearing`]
 //! turns it into the body frame.
 
-use serde::{Deserialize, Serialize};
-
+use miro_rl_core::time::RosTime;
 use thiserror::Error;
 
 /// Each camera looks out 27 degrees to its side of the head's axis (the spec's "27 degrees
@@ -47,7 +48,7 @@ pub fn body_bearing(camera: Camera, bearing: f64, head_yaw: f64) -> f64 {
 }
 
 /// The ball, from issue 4's `ball` topic.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BallPercept {
     pub camera: Camera,
     /// Radians, camera frame, + left.
@@ -58,11 +59,11 @@ pub struct BallPercept {
     /// known diameter).
     pub range_m: Option<f64>,
     /// When the image was taken.
-    pub t: f64,
+    pub t: RosTime,
 }
 
 /// One face, from issue 4's `faces` topic.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FacePercept {
     pub camera: Camera,
     pub bearing: f64,
@@ -71,51 +72,51 @@ pub struct FacePercept {
     pub size: f64,
     /// The recognised person id or track id ("" when none).
     pub id: String,
-    pub t: f64,
+    pub t: RosTime,
 }
 
 /// A sound event, from the hearing node's `sound` topic.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SoundPercept {
     /// Radians in the head frame, + left (0 straight ahead of the head).
     pub azimuth: f64,
     /// 0..1.
     pub confidence: f64,
-    pub t: f64,
+    pub t: RosTime,
 }
 
 /// `sensors/odom`'s pose.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OdomReading {
     pub x: f64,
     pub y: f64,
     pub theta: f64,
-    pub t: f64,
+    pub t: RosTime,
 }
 
 /// `sensors/kinematic_joints`: sensed lift, yaw and pitch, radians.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointReading {
     pub lift: f64,
     pub yaw: f64,
     pub pitch: f64,
-    pub t: f64,
+    pub t: RosTime,
 }
 
 /// `sensors/cliff` (Float32MultiArray `[left, right]`): 0..1, high means floor present.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CliffReading {
     pub left: f32,
     pub right: f32,
-    pub t: f64,
+    pub t: RosTime,
 }
 
 /// `sensors/sonar` (sensor_msgs/Range): metres. MiRo's sonar reads about 0.03-1.0 m; 0, +inf
 /// and readings beyond 1.0 m mean nothing is in range.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SonarReading {
     pub range: f32,
-    pub t: f64,
+    pub t: RosTime,
 }
 
 /// Beyond this the sonar sees nothing, metres.
@@ -164,7 +165,7 @@ impl BallPercept {
         if let Some(r) = self.range_m {
             within("ball", "range_m", r, 0.0, 100.0)?;
         }
-        finite("ball", "t", self.t)
+        finite("ball", "t", self.t.secs())
     }
 }
 
@@ -173,7 +174,7 @@ impl FacePercept {
         within("face", "bearing", self.bearing, -PI, PI)?;
         within("face", "elevation", self.elevation, -PI, PI)?;
         within("face", "size", self.size, 0.0, 1.0)?;
-        finite("face", "t", self.t)
+        finite("face", "t", self.t.secs())
     }
 }
 
@@ -181,7 +182,7 @@ impl SoundPercept {
     pub fn check(&self) -> Result<(), BadInput> {
         within("sound", "azimuth", self.azimuth, -PI - 1e-9, PI + 1e-9)?;
         within("sound", "confidence", self.confidence, 0.0, 1.0)?;
-        finite("sound", "t", self.t)
+        finite("sound", "t", self.t.secs())
     }
 }
 
@@ -190,7 +191,7 @@ impl OdomReading {
         within("odom", "x", self.x, -1e6, 1e6)?;
         within("odom", "y", self.y, -1e6, 1e6)?;
         finite("odom", "theta", self.theta)?;
-        finite("odom", "t", self.t)
+        finite("odom", "t", self.t.secs())
     }
 }
 
@@ -199,7 +200,7 @@ impl JointReading {
         within("joints", "lift", self.lift, -PI, PI)?;
         within("joints", "yaw", self.yaw, -PI, PI)?;
         within("joints", "pitch", self.pitch, -PI, PI)?;
-        finite("joints", "t", self.t)
+        finite("joints", "t", self.t.secs())
     }
 }
 
@@ -208,7 +209,7 @@ impl CliffReading {
         // A little over 1 is tolerated (rounding on the robot); the controller clamps.
         within("cliff", "left", f64::from(self.left), 0.0, 1.05)?;
         within("cliff", "right", f64::from(self.right), 0.0, 1.05)?;
-        finite("cliff", "t", self.t)
+        finite("cliff", "t", self.t.secs())
     }
 }
 
@@ -222,13 +223,15 @@ impl SonarReading {
         if r < 0.0 {
             return Err(BadInput::OutOfRange { what: "sonar", field: "range", value: r, lo: 0.0, hi: f64::INFINITY });
         }
-        finite("sonar", "t", self.t)
+        finite("sonar", "t", self.t.secs())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const T0: RosTime = RosTime::from_secs(0.0);
 
     const DEG: f64 = PI / 180.0;
 
@@ -253,19 +256,19 @@ mod tests {
 
     #[test]
     fn bad_readings_are_refused() {
-        let ball = BallPercept { camera: Camera::Left, bearing: f64::NAN, elevation: 0.0, range_m: None, t: 0.0 };
+        let ball = BallPercept { camera: Camera::Left, bearing: f64::NAN, elevation: 0.0, range_m: None, t: T0 };
         assert!(matches!(ball.check(), Err(BadInput::NotFinite { field: "bearing", .. })));
         let ball = BallPercept { bearing: 0.1, range_m: Some(-1.0), ..ball };
         assert!(ball.check().is_err());
         assert!(BallPercept { range_m: Some(0.5), ..ball }.check().is_ok());
-        assert!(CliffReading { left: 2.0, right: 0.5, t: 0.0 }.check().is_err());
-        assert!(SonarReading { range: f32::INFINITY, t: 0.0 }.check().is_ok());
-        assert!(SonarReading { range: f32::NAN, t: 0.0 }.check().is_err());
-        assert_eq!(SonarReading { range: 0.0, t: 0.0 }.obstacle(), None);
-        assert_eq!(SonarReading { range: 2.0, t: 0.0 }.obstacle(), None);
-        assert_eq!(SonarReading { range: 0.5, t: 0.0 }.obstacle(), Some(0.5));
-        assert!(OdomReading { x: 0.0, y: f64::INFINITY, theta: 0.0, t: 0.0 }.check().is_err());
-        let e = SoundPercept { azimuth: 0.0, confidence: 1.5, t: 0.0 }.check().unwrap_err();
+        assert!(CliffReading { left: 2.0, right: 0.5, t: T0 }.check().is_err());
+        assert!(SonarReading { range: f32::INFINITY, t: T0 }.check().is_ok());
+        assert!(SonarReading { range: f32::NAN, t: T0 }.check().is_err());
+        assert_eq!(SonarReading { range: 0.0, t: T0 }.obstacle(), None);
+        assert_eq!(SonarReading { range: 2.0, t: T0 }.obstacle(), None);
+        assert_eq!(SonarReading { range: 0.5, t: T0 }.obstacle(), Some(0.5));
+        assert!(OdomReading { x: 0.0, y: f64::INFINITY, theta: 0.0, t: T0 }.check().is_err());
+        let e = SoundPercept { azimuth: 0.0, confidence: 1.5, t: T0 }.check().unwrap_err();
         assert!(e.to_string().contains("confidence 1.5 is outside"), "{e}");
     }
 }

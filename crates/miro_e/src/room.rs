@@ -7,6 +7,7 @@
 //! Frames: the odometry (world) frame, REP 103, metres and radians.
 
 use miro_rl_core::config::{check_finite, check_range, join, ConfigError, Validate};
+use miro_rl_core::time::RosTime;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -262,12 +263,14 @@ impl Room {
         self.down = false;
     }
 
+    /// The cliff reading stamped `t` (robot time, seconds).
     pub fn cliff(&self, t: f64) -> CliffReading {
-        self.sim.cliff(t)
+        self.sim.cliff(RosTime::from_secs(t))
     }
 
+    /// The sonar reading stamped `t` (robot time, seconds).
     pub fn sonar(&self, t: f64) -> SonarReading {
-        self.sim.sonar(t)
+        self.sim.sonar(RosTime::from_secs(t))
     }
 
     pub fn ball(&self) -> Option<Mover> {
@@ -280,7 +283,7 @@ impl Room {
 
     /// The ball as the vision node would report it, if a camera sees it.
     pub fn ball_percept<R: Rng + ?Sized>(&self, t: f64, rng: &mut R) -> Option<BallPercept> {
-        self.sim.ball_percept(t, rng)
+        self.sim.ball_percept(RosTime::from_secs(t), rng)
     }
 }
 

@@ -8,6 +8,7 @@
 //! ahead of the wheel axis, looking along the head's yaw; two cliff sensors under the front of
 //! the body at `cliff_sensors`.
 
+use miro_rl_core::time::RosTime;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -205,7 +206,7 @@ impl Sim {
     }
 
     /// The ball as the vision node would report it, if a camera sees it.
-    pub fn ball_percept<R: Rng + ?Sized>(&self, t: f64, rng: &mut R) -> Option<BallPercept> {
+    pub fn ball_percept<R: Rng + ?Sized>(&self, t: RosTime, rng: &mut R) -> Option<BallPercept> {
         let b = self.ball?;
         let (camera, bearing, r) = self.camera_for(b.x, b.y)?;
         Some(BallPercept {
@@ -218,7 +219,7 @@ impl Sim {
     }
 
     /// The person's face, if a camera sees it.
-    pub fn face_percept<R: Rng + ?Sized>(&self, t: f64, rng: &mut R) -> Option<FacePercept> {
+    pub fn face_percept<R: Rng + ?Sized>(&self, t: RosTime, rng: &mut R) -> Option<FacePercept> {
         let f = self.face?;
         let (camera, bearing, r) = self.camera_for(f.x, f.y)?;
         Some(FacePercept {
@@ -232,7 +233,7 @@ impl Sim {
     }
 
     /// A sound from `(x, y)` as the hearing node would report it: azimuth in the head frame.
-    pub fn sound_from(&self, x: f64, y: f64, t: f64) -> SoundPercept {
+    pub fn sound_from(&self, x: f64, y: f64, t: RosTime) -> SoundPercept {
         let (b, _) = self.bearing_to(x, y);
         SoundPercept { azimuth: wrap(b - self.joints[2]), confidence: 0.9, t }
     }
@@ -253,7 +254,7 @@ impl Sim {
         self.edges.iter().map(|e| e.beyond(self.pose.x, self.pose.y)).fold(f64::NEG_INFINITY, f64::max)
     }
 
-    pub fn cliff(&self, t: f64) -> CliffReading {
+    pub fn cliff(&self, t: RosTime) -> CliffReading {
         let level = |d: f64| {
             let f = (0.5 - d / self.cfg.edge_blur).clamp(0.0, 1.0);
             self.cfg.floor_level * f as f32
@@ -270,7 +271,7 @@ impl Sim {
         o.chain(w).fold(f64::INFINITY, f64::min)
     }
 
-    pub fn sonar(&self, t: f64) -> SonarReading {
+    pub fn sonar(&self, t: RosTime) -> SonarReading {
         let (cx, cy) = self.camera_point();
         let n = 9;
         let mut best = f64::INFINITY;
@@ -292,11 +293,11 @@ impl Sim {
         SonarReading { range, t }
     }
 
-    pub fn odom(&self, t: f64) -> OdomReading {
+    pub fn odom(&self, t: RosTime) -> OdomReading {
         OdomReading { x: self.pose.x, y: self.pose.y, theta: self.pose.theta, t }
     }
 
-    pub fn joint_reading(&self, t: f64) -> JointReading {
+    pub fn joint_reading(&self, t: RosTime) -> JointReading {
         JointReading { lift: self.joints[1], yaw: self.joints[2], pitch: self.joints[3], t }
     }
 }
@@ -341,6 +342,8 @@ fn segment_distance(x: f64, y: f64, w: &Wall) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const T0: RosTime = RosTime::from_secs(0.0);
     use rand::SeedableRng;
     use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -349,21 +352,21 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
         let mut sim = Sim::new(SimConfig::default(), Pose::default());
         sim.ball = Some(Mover::at(1.1, 0.0));
-        let b = sim.ball_percept(0.0, &mut rng).unwrap();
+        let b = sim.ball_percept(T0, &mut rng).unwrap();
         assert!((crate::percept::body_bearing(b.camera, b.bearing, 0.0)).abs() < 1e-12);
         assert!((b.range_m.unwrap() - 1.0).abs() < 1e-12);
         sim.ball = Some(Mover::at(-1.0, 0.0));
-        assert_eq!(sim.ball_percept(0.0, &mut rng), None, "behind: no camera sees it");
-        let s = sim.sound_from(0.1, 1.0, 0.0);
+        assert_eq!(sim.ball_percept(T0, &mut rng), None, "behind: no camera sees it");
+        let s = sim.sound_from(0.1, 1.0, T0);
         assert!((s.azimuth - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
         sim.walls.push(Wall { x0: 0.6, y0: -1.0, x1: 0.6, y1: 1.0 });
-        assert!((sim.sonar(0.0).range - 0.5).abs() < 1e-6);
+        assert!((sim.sonar(T0).range - 0.5).abs() < 1e-6);
         sim.edges.push(Edge { x: 0.2, y: 0.0, nx: 1.0, ny: 0.0 });
-        assert_eq!(sim.cliff(0.0).left, 0.8);
+        assert_eq!(sim.cliff(T0).left, 0.8);
         sim.pose.x = 0.09;
-        assert!((sim.cliff(0.0).left - 0.4).abs() < 1e-6, "half way down on the edge line");
+        assert!((sim.cliff(T0).left - 0.4).abs() < 1e-6, "half way down on the edge line");
         sim.pose.x = 0.1;
-        assert_eq!(sim.cliff(0.0).left, 0.0);
+        assert_eq!(sim.cliff(T0).left, 0.0);
         assert!((sim.sensor_beyond()[0] - 0.01).abs() < 1e-12);
         assert!((sim.centre_beyond() + 0.1).abs() < 1e-12);
         // The world can be written in a config file.

@@ -9,6 +9,7 @@
 
 use miro_rl_core::config::{check_range, join, ConfigError, Validate};
 use miro_rl_core::engagement::Input;
+use miro_rl_core::time::WallTime;
 use serde::{Deserialize, Serialize};
 
 use crate::limits::{BODY_LINES, BODY_MASK_DEFAULT, TOUCH_DEFINED_BITS};
@@ -105,8 +106,8 @@ pub struct UndefinedBits(pub u16);
 #[derive(Debug, Clone, Default)]
 struct Contact {
     touching: bool,
-    started_at: f64,
-    released_at: Option<f64>,
+    started_at: WallTime,
+    released_at: Option<WallTime>,
     /// Body pads in the order they were first touched during this contact.
     order: Vec<u8>,
     seen: u16,
@@ -114,7 +115,7 @@ struct Contact {
 
 impl Contact {
     /// Feeds one reading; true when a new contact starts.
-    fn feed(&mut self, bits: u16, now: f64, debounce: f64) -> bool {
+    fn feed(&mut self, bits: u16, now: WallTime, debounce: f64) -> bool {
         let mut started = false;
         if bits != 0 {
             if !self.touching {
@@ -143,7 +144,7 @@ impl Contact {
     }
 
     /// True once a contact that started has been released for `debounce`.
-    fn ended(&self, now: f64, debounce: f64) -> bool {
+    fn ended(&self, now: WallTime, debounce: f64) -> bool {
         !self.touching && self.released_at.is_some_and(|r| now - r >= debounce) && !self.order.is_empty()
     }
 }
@@ -165,13 +166,13 @@ impl TouchDecoder {
         &self.cfg
     }
 
-    pub fn head(&mut self, bits: u16, now: f64) -> Result<Option<TouchEvent>, UndefinedBits> {
+    pub fn head(&mut self, bits: u16, now: WallTime) -> Result<Option<TouchEvent>, UndefinedBits> {
         check(bits)?;
         let started = self.head.feed(bits & self.cfg.head_mask, now, self.cfg.debounce);
         Ok(started.then_some(TouchEvent::HeadPat))
     }
 
-    pub fn body(&mut self, bits: u16, now: f64) -> Result<Option<TouchEvent>, UndefinedBits> {
+    pub fn body(&mut self, bits: u16, now: WallTime) -> Result<Option<TouchEvent>, UndefinedBits> {
         check(bits)?;
         let ended = self.poll(now);
         self.body.feed(bits & self.cfg.body_mask, now, self.cfg.debounce);
@@ -179,7 +180,7 @@ impl TouchDecoder {
     }
 
     /// Classifies a body contact whose release has outlasted the debounce.
-    pub fn poll(&mut self, now: f64) -> Option<TouchEvent> {
+    pub fn poll(&mut self, now: WallTime) -> Option<TouchEvent> {
         if !self.body.ended(now, self.cfg.debounce) {
             return None;
         }
@@ -239,7 +240,8 @@ mod tests {
         let mut t = t0;
         let zeros = (gap * RATE) as usize;
         for &f in frames.iter().chain(std::iter::repeat_n(&0, zeros)) {
-            let e = if head { d.head(f, t) } else { d.body(f, t) }.unwrap();
+            let now = WallTime::from_secs(t);
+            let e = if head { d.head(f, now) } else { d.body(f, now) }.unwrap();
             ev.extend(e);
             t += 1.0 / RATE;
         }
@@ -285,9 +287,9 @@ mod tests {
     #[test]
     fn undefined_bits_are_refused_and_change_nothing() {
         let mut d = TouchDecoder::new(TouchConfig::default());
-        assert_eq!(d.head(0x8001, 0.0), Err(UndefinedBits(0x8001)));
-        assert_eq!(d.body(0x4000, 0.0), Err(UndefinedBits(0x4000)));
-        assert_eq!(d.head(1, 0.1), Ok(Some(TouchEvent::HeadPat)));
+        assert_eq!(d.head(0x8001, WallTime::from_secs(0.0)), Err(UndefinedBits(0x8001)));
+        assert_eq!(d.body(0x4000, WallTime::from_secs(0.0)), Err(UndefinedBits(0x4000)));
+        assert_eq!(d.head(1, WallTime::from_secs(0.1)), Ok(Some(TouchEvent::HeadPat)));
     }
 
     #[test]
@@ -295,7 +297,7 @@ mod tests {
         let mut d = TouchDecoder::new(TouchConfig::default());
         let mut n = 0;
         for i in 0..5000 {
-            n += d.head(0x3FFF, i as f64 / 1000.0).unwrap().is_some() as u32;
+            n += d.head(0x3FFF, WallTime::from_secs(i as f64 / 1000.0)).unwrap().is_some() as u32;
         }
         assert_eq!(n, 1);
     }

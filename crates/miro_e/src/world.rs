@@ -329,6 +329,7 @@ impl Users {
 mod tests {
     use super::*;
     use crate::touch::{TouchConfig, TouchDecoder, TouchEvent};
+    use miro_rl_core::time::WallTime;
     use rand::SeedableRng;
     use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -392,8 +393,8 @@ mod tests {
                 users.observe(2, Behaviour::DetectFace, t, &mut rng);
             }
             let touch = users.tick(t, &mut rng);
-            events.extend(dec.head(touch.head, t).unwrap());
-            events.extend(dec.body(touch.body, t).unwrap());
+            events.extend(dec.head(touch.head, WallTime::from_secs(t)).unwrap());
+            events.extend(dec.body(touch.body, WallTime::from_secs(t)).unwrap());
             t += 0.02;
         }
         assert_eq!(events, vec![TouchEvent::HeadPat, TouchEvent::EndSignal]);
@@ -418,7 +419,11 @@ mod tests {
                 users.observe(seq, Behaviour::TrackBall, t, &mut rng);
             }
             let touch = users.tick(t, &mut rng);
-            let new = dec.head(touch.head, t).unwrap().into_iter().chain(dec.body(touch.body, t).unwrap());
+            let new = dec
+                .head(touch.head, WallTime::from_secs(t))
+                .unwrap()
+                .into_iter()
+                .chain(dec.body(touch.body, WallTime::from_secs(t)).unwrap());
             for e in new {
                 if e == TouchEvent::HeadPat && seq == 1 {
                     seq = 2;

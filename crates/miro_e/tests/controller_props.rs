@@ -7,6 +7,7 @@ use miro_e::limits::{JOINT_MAX, JOINT_MIN, MAX_ANGULAR, MAX_LINEAR};
 use miro_e::percept::{
     BallPercept, Camera, CliffReading, FacePercept, JointReading, OdomReading, SonarReading, SoundPercept,
 };
+use miro_rl_core::time::{RosTime, WallTime};
 use proptest::prelude::*;
 
 fn num() -> impl Strategy<Value = f64> {
@@ -31,26 +32,36 @@ fn input() -> impl Strategy<Value = Input> {
                 bearing,
                 elevation,
                 range_m,
-                t
+                t: RosTime::from_secs(t)
             })
         ),
         (camera(), num(), num(), num(), "[a-z]{0,3}", num()).prop_map(|(camera, bearing, elevation, size, id, t)| {
-            Input::Face(FacePercept { camera, bearing, elevation, size, id, t })
+            Input::Face(FacePercept { camera, bearing, elevation, size, id, t: RosTime::from_secs(t) })
         }),
         (num(), num(), num()).prop_map(|(azimuth, confidence, t)| Input::Sound(SoundPercept {
             azimuth,
             confidence,
-            t
+            t: RosTime::from_secs(t)
         })),
-        (num(), num(), num(), num()).prop_map(|(x, y, theta, t)| Input::Odom(OdomReading { x, y, theta, t })),
+        (num(), num(), num(), num()).prop_map(|(x, y, theta, t)| Input::Odom(OdomReading {
+            x,
+            y,
+            theta,
+            t: RosTime::from_secs(t)
+        })),
         (num(), num(), num(), num()).prop_map(|(lift, yaw, pitch, t)| Input::Joints(JointReading {
             lift,
             yaw,
             pitch,
-            t
+            t: RosTime::from_secs(t)
         })),
-        (num(), num(), num()).prop_map(|(l, r, t)| Input::Cliff(CliffReading { left: l as f32, right: r as f32, t })),
-        (num(), num()).prop_map(|(range, t)| Input::Sonar(SonarReading { range: range as f32, t })),
+        (num(), num(), num()).prop_map(|(l, r, t)| Input::Cliff(CliffReading {
+            left: l as f32,
+            right: r as f32,
+            t: RosTime::from_secs(t)
+        })),
+        (num(), num())
+            .prop_map(|(range, t)| Input::Sonar(SonarReading { range: range as f32, t: RosTime::from_secs(t) })),
         any::<bool>().prop_map(Input::Master),
         Just(Input::Tick),
     ]
@@ -67,13 +78,13 @@ proptest! {
     #[test]
     fn every_frame_is_within_limits_and_nothing_panics(seq in prop::collection::vec((step(), input(), any::<bool>()), 1..200)) {
         let mut ctl = Controller::new(ControllerConfig::default()).unwrap();
-        let mut now = 0.0;
+        let mut now = WallTime::from_secs(0.0);
         let mut events = Vec::<Event>::new();
         for (dt, inp, frame) in seq {
             now += dt;
             ctl.handle(inp, now, &mut events);
             if let Some(d) = ctl.deadline() {
-                prop_assert!(!d.is_nan());
+                prop_assert!(!d.secs().is_nan());
             }
             if frame {
                 let c = ctl.control(now);
@@ -99,22 +110,24 @@ fn deadline_says_when_the_next_change_is_due() {
     let cfg = ControllerConfig::default();
     let mut ctl = Controller::new(cfg.clone()).unwrap();
     let mut ev = vec![];
-    ctl.handle(Input::SetBehaviour(Behaviour::TrackBall), 0.0, &mut ev);
+    let w = WallTime::from_secs;
+    let r = RosTime::from_secs;
+    ctl.handle(Input::SetBehaviour(Behaviour::TrackBall), w(0.0), &mut ev);
     // No stream has ever arrived: nothing goes stale later; the search reports at its end.
-    assert_eq!(ctl.deadline(), Some(cfg.ball.report_lost_after));
-    let ball = BallPercept { camera: Camera::Left, bearing: -0.47, elevation: 0.0, range_m: Some(0.6), t: 1.0 };
-    ctl.handle(Input::Ball(ball), 1.0, &mut ev);
+    assert_eq!(ctl.deadline(), Some(w(cfg.ball.report_lost_after)));
+    let ball = BallPercept { camera: Camera::Left, bearing: -0.47, elevation: 0.0, range_m: Some(0.6), t: r(1.0) };
+    ctl.handle(Input::Ball(ball), w(1.0), &mut ev);
     assert_eq!(ctl.activity(), Activity::TrackingBall);
-    assert_eq!(ctl.deadline(), Some(1.0 + cfg.ball.lost_after));
-    ctl.handle(Input::Tick, 1.0 + cfg.ball.lost_after - 1e-6, &mut ev);
+    assert_eq!(ctl.deadline(), Some(w(1.0 + cfg.ball.lost_after)));
+    ctl.handle(Input::Tick, w(1.0 + cfg.ball.lost_after - 1e-6), &mut ev);
     assert_eq!(ctl.activity(), Activity::TrackingBall);
     let lost = 1.0 + cfg.ball.lost_after + 1e-6;
-    ctl.handle(Input::Tick, lost, &mut ev);
+    ctl.handle(Input::Tick, w(lost), &mut ev);
     assert_eq!(ctl.activity(), Activity::SearchingBall);
-    assert_eq!(ctl.deadline(), Some(lost + cfg.ball.report_lost_after));
+    assert_eq!(ctl.deadline(), Some(w(lost + cfg.ball.report_lost_after)));
     // A reading makes its stream's stale time the earliest deadline.
-    ctl.handle(Input::Sonar(SonarReading { range: 0.5, t: 2.5 }), 2.5, &mut ev);
-    assert_eq!(ctl.deadline(), Some(2.5 + cfg.safety.stale_after));
+    ctl.handle(Input::Sonar(SonarReading { range: 0.5, t: r(2.5) }), w(2.5), &mut ev);
+    assert_eq!(ctl.deadline(), Some(w(2.5 + cfg.safety.stale_after)));
 }
 
 #[test]

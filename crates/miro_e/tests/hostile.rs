@@ -14,6 +14,7 @@ use miro_e::percept::{
     BallPercept, Camera, CliffReading, FacePercept, JointReading, OdomReading, SonarReading, SoundPercept,
 };
 use miro_e::touch::{gesture, TouchConfig, TouchDecoder, TouchEvent, UndefinedBits};
+use miro_rl_core::time::{RosTime, WallTime};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 
@@ -72,6 +73,7 @@ fn touch_config() -> impl Strategy<Value = TouchConfig> {
 type Outcome = Result<Option<TouchEvent>, UndefinedBits>;
 
 fn feed(d: &mut TouchDecoder, c: Call, t: f64) -> Outcome {
+    let t = WallTime::from_secs(t);
     match c {
         Call::Head(w) => d.head(w, t),
         Call::Body(w) => d.body(w, t),
@@ -161,7 +163,7 @@ proptest! {
         let mut events = Vec::new();
         let mut t = t0;
         for (w, defined) in words.into_iter().chain(std::iter::repeat_n((0, true), 25)) {
-            let r = d.body(w, t);
+            let r = d.body(w, WallTime::from_secs(t));
             prop_assert_eq!(r.is_ok(), defined);
             events.extend(r.ok().flatten());
             if defined {
@@ -199,25 +201,26 @@ proptest! {
         c in camera(), a in num(), b in num(), r in prop::option::of(num()), s in num(), t in num(),
         id in "\\PC{0,8}", x in num(), y in num(),
     ) {
-        let ball = BallPercept { camera: c, bearing: a, elevation: b, range_m: r, t };
+        let ts = RosTime::from_secs(t);
+        let ball = BallPercept { camera: c, bearing: a, elevation: b, range_m: r, t: ts };
         prop_assert_eq!(
             ball.check().is_ok(),
             within(a, -PI, PI) && within(b, -PI, PI) && r.map_or(true, |r| within(r, 0.0, 100.0)) && t.is_finite()
         );
-        let face = FacePercept { camera: c, bearing: a, elevation: b, size: s, id, t };
+        let face = FacePercept { camera: c, bearing: a, elevation: b, size: s, id, t: ts };
         prop_assert_eq!(face.check().is_ok(), within(a, -PI, PI) && within(b, -PI, PI) && within(s, 0.0, 1.0) && t.is_finite());
-        let sound = SoundPercept { azimuth: a, confidence: s, t };
+        let sound = SoundPercept { azimuth: a, confidence: s, t: ts };
         prop_assert_eq!(sound.check().is_ok(), within(a, -PI - 1e-9, PI + 1e-9) && within(s, 0.0, 1.0) && t.is_finite());
-        let odom = OdomReading { x, y, theta: a, t };
+        let odom = OdomReading { x, y, theta: a, t: ts };
         prop_assert_eq!(odom.check().is_ok(), within(x, -1e6, 1e6) && within(y, -1e6, 1e6) && a.is_finite() && t.is_finite());
-        let joints = JointReading { lift: a, yaw: b, pitch: s, t };
+        let joints = JointReading { lift: a, yaw: b, pitch: s, t: ts };
         prop_assert_eq!(joints.check().is_ok(), [a, b, s].iter().all(|v| within(*v, -PI, PI)) && t.is_finite());
-        let cliff = CliffReading { left: a as f32, right: b as f32, t };
+        let cliff = CliffReading { left: a as f32, right: b as f32, t: ts };
         prop_assert_eq!(
             cliff.check().is_ok(),
             within(f64::from(a as f32), 0.0, 1.05) && within(f64::from(b as f32), 0.0, 1.05) && t.is_finite()
         );
-        let sonar = SonarReading { range: a as f32, t };
+        let sonar = SonarReading { range: a as f32, t: ts };
         let range = f64::from(a as f32);
         prop_assert_eq!(sonar.check().is_ok(), !range.is_nan() && range >= 0.0 && t.is_finite());
         if sonar.check().is_ok() {

@@ -1,15 +1,17 @@
 //! Go to dock: drive to the dock on odometry, remember what the sonar and cliff sensors show on
 //! the way, and back off, turn and skirt round what blocks the way.
 
+use miro_rl_core::time::WallTime;
+
 use super::{Controller, Event, Failure, OutcomeResult, Run, Success, DEG};
 use crate::percept::wrap;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum DockPhase {
     Drive,
-    Back { until: f64 },
-    Turn { target: f64, until: f64 },
-    Skirt { x: f64, y: f64, until: f64 },
+    Back { until: WallTime },
+    Turn { target: f64, until: WallTime },
+    Skirt { x: f64, y: f64, until: WallTime },
 }
 
 impl Controller {
@@ -41,7 +43,7 @@ impl Controller {
     }
 
     /// Remembers what the sonar and the cliff sensors show (at most 64 points, 5 cm apart).
-    pub(super) fn map(&mut self, now: f64) {
+    pub(super) fn map(&mut self, now: WallTime) {
         let gate = self.safety.gate(now);
         let (cx, cy) = self.camera_point();
         let gaze = self.theta() + self.head_yaw(now);
@@ -63,7 +65,7 @@ impl Controller {
         }
     }
 
-    pub(super) fn advance_dock(&mut self, now: f64, out: &mut Vec<Event>) {
+    pub(super) fn advance_dock(&mut self, now: WallTime, out: &mut Vec<Event>) {
         if self.at_dock() {
             self.run.dock = DockPhase::Drive;
             self.run.retries = 0;

@@ -1,5 +1,7 @@
 //! The frame each behaviour sends (wheels, head, cosmetic joints, LEDs), through safety last.
 
+use miro_rl_core::time::WallTime;
+
 use super::{ControlFrame, Controller, DockPhase, DEG, YAW};
 use crate::behaviour::{Behaviour, Command};
 use crate::limits::{illum_word, COSMETIC_DEFAULT, JOINT_DEFAULT};
@@ -16,7 +18,7 @@ impl Controller {
     }
 
     /// The frame to send now: the behaviour's command, then safety.
-    pub fn control(&mut self, now: f64) -> ControlFrame {
+    pub fn control(&mut self, now: WallTime) -> ControlFrame {
         let mut joints = JOINT_DEFAULT;
         let mut cosmetic = COSMETIC_DEFAULT;
         let (mut v, mut w) = (0.0, 0.0);

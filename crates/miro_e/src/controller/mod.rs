@@ -34,6 +34,7 @@ use std::collections::VecDeque;
 
 use miro_rl_core::config::{ConfigError, Validate};
 use miro_rl_core::engagement::MotionState;
+use miro_rl_core::time::{Clocked, WallTime};
 
 use crate::behaviour::{Behaviour, Command, Pose};
 use crate::limits::JOINT_DEFAULT;
@@ -62,7 +63,7 @@ enum Target {
 struct Seen {
     target: Target,
     /// Arrival time.
-    at: f64,
+    at: WallTime,
     id: String,
     size: f64,
 }
@@ -70,15 +71,15 @@ struct Seen {
 /// The state of the behaviour under way (reset when one starts).
 #[derive(Debug, Clone, PartialEq)]
 struct Run {
-    since: f64,
+    since: WallTime,
     /// Whether the target (ball or face) is in sight, as last advanced.
     in_sight: bool,
     ever_seen: bool,
     /// When the current scan or search began.
-    search_since: f64,
+    search_since: WallTime,
     /// The side (+1 left, -1 right) the target was last seen on.
     side: f64,
-    settled_since: Option<f64>,
+    settled_since: Option<WallTime>,
     succeeded: bool,
     failed: bool,
     dock: DockPhase,
@@ -90,7 +91,7 @@ struct Run {
 }
 
 impl Run {
-    fn new(now: f64) -> Self {
+    fn new(now: WallTime) -> Self {
         Run {
             since: now,
             in_sight: false,
@@ -117,7 +118,7 @@ pub struct Controller {
     behaviour: Behaviour,
     run: Run,
     pose: Option<OdomReading>,
-    joints: Option<(JointReading, f64)>,
+    joints: Option<(JointReading, WallTime)>,
     /// Recent odometry and joint readings by their own stamps, to place a percept where the
     /// robot and its head were when the image or sound was taken.
     odom_history: VecDeque<OdomReading>,
@@ -127,7 +128,7 @@ pub struct Controller {
     face: Option<Seen>,
     /// The last sound's direction in the world frame, when it arrived, and whether it is newer
     /// than the behaviour's start (or within `memory` before it).
-    sound: Option<(f64, f64)>,
+    sound: Option<(f64, WallTime)>,
     activity: Activity,
     reported: Option<(Behaviour, Activity)>,
 }
@@ -140,7 +141,7 @@ impl Controller {
             safety: Safety::new(cfg.safety.clone()),
             cfg,
             behaviour: Behaviour::Idle,
-            run: Run::new(0.0),
+            run: Run::new(WallTime::from_secs(0.0)),
             pose: None,
             joints: None,
             odom_history: VecDeque::with_capacity(HISTORY),
@@ -185,7 +186,7 @@ impl Controller {
     }
 
     /// Handles one input that arrived at `now`, then advances the behaviour.
-    pub fn handle(&mut self, input: Input, now: f64, out: &mut Vec<Event>) {
+    pub fn handle(&mut self, input: Input, now: WallTime, out: &mut Vec<Event>) {
         let r = match input {
             Input::SetBehaviour(b) => {
                 self.behaviour = b;
@@ -220,8 +221,8 @@ impl Controller {
     }
 
     /// The latest time by which `handle(Input::Tick, ..)` should be called.
-    pub fn deadline(&self) -> Option<f64> {
-        let mut d: Vec<f64> = self.safety.deadline().into_iter().collect();
+    pub fn deadline(&self) -> Option<WallTime> {
+        let mut d: Vec<WallTime> = self.safety.deadline().into_iter().collect();
         let r = &self.run;
         let (lost_after, report) = match self.behaviour {
             Behaviour::TrackBall => (self.cfg.ball.lost_after, self.cfg.ball.report_lost_after),
@@ -249,7 +250,7 @@ impl Controller {
             DockPhase::Drive => {}
             DockPhase::Back { until } | DockPhase::Turn { until, .. } | DockPhase::Skirt { until, .. } => d.push(until),
         }
-        d.into_iter().reduce(f64::min)
+        d.into_iter().reduce(WallTime::earliest)
     }
 
     fn theta(&self) -> f64 {
@@ -268,7 +269,7 @@ impl Controller {
     }
 
     /// The head's yaw now: sensed when fresh, else the last command.
-    fn head_yaw(&self, now: f64) -> f64 {
+    fn head_yaw(&self, now: WallTime) -> f64 {
         match self.joints {
             Some((j, at)) if now - at <= self.cfg.head.joints_fresh => j.yaw,
             _ => self.commanded[YAW],
@@ -295,7 +296,7 @@ impl Controller {
         }
     }
 
-    fn advance(&mut self, now: f64, out: &mut Vec<Event>) {
+    fn advance(&mut self, now: WallTime, out: &mut Vec<Event>) {
         let mut se = Vec::new();
         self.safety.update(now, &mut se);
         out.extend(se.into_iter().map(Event::Safety));

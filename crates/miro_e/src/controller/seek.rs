@@ -1,12 +1,14 @@
 //! Track ball and detect face: in sight, lost, the search (a head scan, then a body turn
 //! towards where the target was last seen), success and failure.
 
+use miro_rl_core::time::WallTime;
+
 use super::{Controller, Event, Failure, OutcomeResult, Success};
 use crate::behaviour::Behaviour;
 
 impl Controller {
     /// Track ball and detect face: in sight, lost, search, success and failure.
-    pub(super) fn advance_seek(&mut self, now: f64, out: &mut Vec<Event>) {
+    pub(super) fn advance_seek(&mut self, now: WallTime, out: &mut Vec<Event>) {
         let ball = self.behaviour == Behaviour::TrackBall;
         let (lost_after, report) = if ball {
             (self.cfg.ball.lost_after, self.cfg.ball.report_lost_after)
@@ -71,7 +73,7 @@ impl Controller {
     }
 
     /// Search for the ball or the face: (head yaw, body turn).
-    pub(super) fn search(&self, now: f64) -> (f64, f64) {
+    pub(super) fn search(&self, now: WallTime) -> (f64, f64) {
         let before_turn = self.cfg.head.scan_before_turn;
         let r = &self.run;
         let t = now - r.search_since;

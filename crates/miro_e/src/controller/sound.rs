@@ -1,5 +1,7 @@
 //! Respond to sound: turn the body to the last heard sound and report once it faces it.
 
+use miro_rl_core::time::WallTime;
+
 use super::{Controller, Event, OutcomeResult, Success};
 use crate::percept::wrap;
 
@@ -10,7 +12,7 @@ impl Controller {
         (at >= self.run.since - self.cfg.sound.memory).then_some(phi)
     }
 
-    pub(super) fn advance_sound(&mut self, now: f64, out: &mut Vec<Event>) {
+    pub(super) fn advance_sound(&mut self, now: WallTime, out: &mut Vec<Event>) {
         let Some(phi) = self.sound_target() else { return };
         let err = wrap(phi - self.theta());
         if err.abs() < self.cfg.sound.facing_tolerance {

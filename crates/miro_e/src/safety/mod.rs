@@ -14,10 +14,13 @@
 //!   Never told (a core without a master watch): no effect.
 //! - Every frame is clipped to the robot's limits (`crate::limits`), NaN becoming the default.
 //!
-//! Freshness is measured on the caller's clock (`now` when a reading was handed over), not on
-//! the readings' own stamps, which may come from another clock.
+//! Freshness is measured on the caller's wall clock ([`WallTime`]: when a reading was handed
+//! over), not on the readings' own stamps, which are robot time and may stand still (a paused
+//! `/clock`) or come from another host.
 
 mod types;
+
+use miro_rl_core::time::{Clocked, WallTime};
 
 use crate::behaviour::Command;
 use crate::limits::{clamp_cosmetic, clamp_joints, clip_velocity};
@@ -32,13 +35,13 @@ pub struct Safety {
     cliff: Option<CliffReading>,
     sonar: Option<SonarReading>,
     /// Arrival time (caller's clock) per stream, in [`Stream::ALL`] order.
-    arrived: [Option<f64>; 3],
+    arrived: [Option<WallTime>; 3],
     /// What was last reported, per stream: stale or not.
     reported_stale: [bool; 3],
     reported_cliff: bool,
     reported_obstacle: bool,
     /// When the master last answered (caller's clock); `None`: no master watch.
-    master_seen: Option<f64>,
+    master_seen: Option<WallTime>,
     reported_master_lost: bool,
 }
 
@@ -66,14 +69,14 @@ impl Safety {
     }
 
     /// A cliff reading arrived at `now`. A bad one is refused and does not count as fresh.
-    pub fn cliff(&mut self, r: CliffReading, now: f64) -> Result<(), BadInput> {
+    pub fn cliff(&mut self, r: CliffReading, now: WallTime) -> Result<(), BadInput> {
         r.check()?;
         self.cliff = Some(r);
         self.arrived[index(Stream::Cliff)] = Some(now);
         Ok(())
     }
 
-    pub fn sonar(&mut self, r: SonarReading, now: f64) -> Result<(), BadInput> {
+    pub fn sonar(&mut self, r: SonarReading, now: WallTime) -> Result<(), BadInput> {
         r.check()?;
         self.sonar = Some(r);
         self.arrived[index(Stream::Sonar)] = Some(now);
@@ -81,12 +84,12 @@ impl Safety {
     }
 
     /// An odometry reading (already checked by the caller) arrived at `now`.
-    pub fn odometry(&mut self, now: f64) {
+    pub fn odometry(&mut self, now: WallTime) {
         self.arrived[index(Stream::Odometry)] = Some(now);
     }
 
     /// The result of one poll of the ROS master at `now`: `true` when it answered.
-    pub fn master(&mut self, answered: bool, now: f64) {
+    pub fn master(&mut self, answered: bool, now: WallTime) {
         if answered {
             self.master_seen = Some(now);
         } else if self.master_seen.is_none() {
@@ -96,21 +99,21 @@ impl Safety {
     }
 
     /// True when a watched master has not answered for `master_timeout`.
-    pub fn master_lost(&self, now: f64) -> bool {
+    pub fn master_lost(&self, now: WallTime) -> bool {
         self.master_seen.is_some_and(|t| now - t > self.cfg.master_timeout)
     }
 
     /// Seconds since the stream's last reading, `None` if it never sent one.
-    pub fn age(&self, s: Stream, now: f64) -> Option<f64> {
+    pub fn age(&self, s: Stream, now: WallTime) -> Option<f64> {
         self.arrived[index(s)].map(|t| now - t)
     }
 
-    pub fn is_stale(&self, s: Stream, now: f64) -> bool {
+    pub fn is_stale(&self, s: Stream, now: WallTime) -> bool {
         !self.age(s, now).is_some_and(|a| a <= self.cfg.stale_after)
     }
 
     /// Which streams are stale now.
-    pub fn stale(&self, now: f64) -> impl Iterator<Item = Stream> + '_ {
+    pub fn stale(&self, now: WallTime) -> impl Iterator<Item = Stream> + '_ {
         Stream::ALL.into_iter().filter(move |s| self.is_stale(*s, now))
     }
 
@@ -129,7 +132,7 @@ impl Safety {
     }
 
     /// What may move now.
-    pub fn gate(&self, now: f64) -> Gate {
+    pub fn gate(&self, now: WallTime) -> Gate {
         let wheels = self.stale(now).next().is_none() && !self.master_lost(now);
         let cliff = self.cliff_blocked();
         let obstacle = self.obstacle();
@@ -143,7 +146,7 @@ impl Safety {
 
     /// Reports what changed since the last call: streams going stale or coming back, cliff and
     /// obstacle stops starting and ending.
-    pub fn update(&mut self, now: f64, out: &mut Vec<SafetyEvent>) {
+    pub fn update(&mut self, now: WallTime, out: &mut Vec<SafetyEvent>) {
         for s in Stream::ALL {
             let stale = self.is_stale(s, now);
             if stale != self.reported_stale[index(s)] {
@@ -182,14 +185,14 @@ impl Safety {
     }
 
     /// The next time a stream goes stale if nothing arrives.
-    pub fn deadline(&self) -> Option<f64> {
+    pub fn deadline(&self) -> Option<WallTime> {
         let master = self.master_seen.filter(|_| !self.reported_master_lost).map(|t| t + self.cfg.master_timeout);
-        self.arrived.iter().flatten().map(|t| t + self.cfg.stale_after).chain(master).reduce(f64::min)
+        self.arrived.iter().flatten().map(|t| *t + self.cfg.stale_after).chain(master).reduce(WallTime::earliest)
     }
 
     /// The frame that may be sent: within the limits, wheels stopped when a stream is stale,
     /// forward speed gated by the cliff sensors and scaled by the sonar.
-    pub fn apply(&self, c: Command, now: f64) -> Command {
+    pub fn apply(&self, c: Command, now: WallTime) -> Command {
         let (mut linear, mut angular) = clip_velocity(c.linear, c.angular);
         let gate = self.gate(now);
         if !gate.wheels {
@@ -213,6 +216,15 @@ mod tests {
     use super::*;
     use crate::limits::{COSMETIC_DEFAULT, JOINT_DEFAULT, JOINT_MAX, MAX_ANGULAR, MAX_LINEAR};
     use miro_rl_core::config::Validate;
+    use miro_rl_core::time::RosTime;
+
+    fn w(t: f64) -> WallTime {
+        WallTime::from_secs(t)
+    }
+
+    fn r(t: f64) -> RosTime {
+        RosTime::from_secs(t)
+    }
 
     fn frame(linear: f64, angular: f64) -> Command {
         Command { linear, angular, joints: JOINT_DEFAULT, cosmetic: COSMETIC_DEFAULT, illum: [0; 6] }
@@ -220,18 +232,18 @@ mod tests {
 
     fn fed(now: f64, cliff: f32, sonar: f32) -> Safety {
         let mut s = Safety::new(SafetyConfig::default());
-        s.cliff(CliffReading { left: cliff, right: 0.9, t: now }, now).unwrap();
-        s.sonar(SonarReading { range: sonar, t: now }, now).unwrap();
-        s.odometry(now);
+        s.cliff(CliffReading { left: cliff, right: 0.9, t: r(now) }, w(now)).unwrap();
+        s.sonar(SonarReading { range: sonar, t: r(now) }, w(now)).unwrap();
+        s.odometry(w(now));
         s
     }
 
     #[test]
     fn missing_streams_stop_the_wheels_and_say_which() {
         let mut s = Safety::new(SafetyConfig::default());
-        assert_eq!(s.apply(frame(0.3, 1.0), 0.0), frame(0.0, 0.0));
+        assert_eq!(s.apply(frame(0.3, 1.0), w(0.0)), frame(0.0, 0.0));
         let mut ev = vec![];
-        s.update(0.0, &mut ev);
+        s.update(w(0.0), &mut ev);
         let stale: Vec<_> = ev
             .iter()
             .map(|e| match e {
@@ -241,7 +253,7 @@ mod tests {
             .collect();
         assert_eq!(stale, Stream::ALL.to_vec());
         ev.clear();
-        s.update(0.1, &mut ev);
+        s.update(w(0.1), &mut ev);
         assert!(ev.is_empty(), "reported once: {ev:?}");
     }
 
@@ -250,33 +262,33 @@ mod tests {
         for quiet in Stream::ALL {
             let mut s = fed(0.0, 0.9, f32::INFINITY);
             let mut ev = vec![];
-            s.update(0.0, &mut ev);
+            s.update(w(0.0), &mut ev);
             assert!(ev.is_empty(), "{ev:?}");
             for i in 1..=24 {
                 let t = f64::from(i) * 0.02;
                 if quiet != Stream::Cliff {
-                    s.cliff(CliffReading { left: 0.9, right: 0.9, t }, t).unwrap();
+                    s.cliff(CliffReading { left: 0.9, right: 0.9, t: r(t) }, w(t)).unwrap();
                 }
                 if quiet != Stream::Sonar {
-                    s.sonar(SonarReading { range: f32::INFINITY, t }, t).unwrap();
+                    s.sonar(SonarReading { range: f32::INFINITY, t: r(t) }, w(t)).unwrap();
                 }
                 if quiet != Stream::Odometry {
-                    s.odometry(t);
+                    s.odometry(w(t));
                 }
-                assert_eq!(s.apply(frame(0.2, 0.5), t).linear, 0.2, "{quiet:?} at {t}");
+                assert_eq!(s.apply(frame(0.2, 0.5), w(t)).linear, 0.2, "{quiet:?} at {t}");
             }
-            assert_eq!(s.deadline(), Some(0.5));
+            assert_eq!(s.deadline(), Some(w(0.5)));
             let later = 0.5 + 1e-6;
-            assert_eq!(s.apply(frame(0.2, 0.5), later), frame(0.0, 0.0), "{quiet:?}");
-            s.update(later, &mut ev);
+            assert_eq!(s.apply(frame(0.2, 0.5), w(later)), frame(0.0, 0.0), "{quiet:?}");
+            s.update(w(later), &mut ev);
             assert_eq!(ev, vec![SafetyEvent::Stale { stream: quiet, age: Some(later) }]);
             ev.clear();
             match quiet {
-                Stream::Cliff => s.cliff(CliffReading { left: 0.9, right: 0.9, t: later }, later).unwrap(),
-                Stream::Sonar => s.sonar(SonarReading { range: 0.0, t: later }, later).unwrap(),
-                Stream::Odometry => s.odometry(later),
+                Stream::Cliff => s.cliff(CliffReading { left: 0.9, right: 0.9, t: r(later) }, w(later)).unwrap(),
+                Stream::Sonar => s.sonar(SonarReading { range: 0.0, t: r(later) }, w(later)).unwrap(),
+                Stream::Odometry => s.odometry(w(later)),
             }
-            s.update(later, &mut ev);
+            s.update(w(later), &mut ev);
             assert_eq!(ev, vec![SafetyEvent::Recovered { stream: quiet }]);
         }
     }
@@ -284,19 +296,19 @@ mod tests {
     #[test]
     fn a_cliff_blocks_forward_motion_only() {
         let mut s = fed(0.0, 0.3, f32::INFINITY);
-        assert_eq!(s.apply(frame(0.3, 1.0), 0.0), frame(0.0, 1.0));
-        assert_eq!(s.apply(frame(-0.1, 1.0), 0.0), frame(-0.1, 1.0));
+        assert_eq!(s.apply(frame(0.3, 1.0), w(0.0)), frame(0.0, 1.0));
+        assert_eq!(s.apply(frame(-0.1, 1.0), w(0.0)), frame(-0.1, 1.0));
         let mut ev = vec![];
-        s.update(0.0, &mut ev);
+        s.update(w(0.0), &mut ev);
         assert_eq!(ev, vec![SafetyEvent::Cliff { left: 0.3, right: 0.9 }]);
-        s.cliff(CliffReading { left: 0.41, right: 0.5, t: 0.0 }, 0.0).unwrap();
-        assert_eq!(s.apply(frame(0.3, 0.0), 0.0).linear, 0.3);
+        s.cliff(CliffReading { left: 0.41, right: 0.5, t: r(0.0) }, w(0.0)).unwrap();
+        assert_eq!(s.apply(frame(0.3, 0.0), w(0.0)).linear, 0.3);
         ev.clear();
-        s.update(0.0, &mut ev);
+        s.update(w(0.0), &mut ev);
         assert_eq!(ev, vec![SafetyEvent::CliffCleared]);
         // A bad reading is refused and does not refresh the stream.
-        assert!(s.cliff(CliffReading { left: f32::NAN, right: 0.5, t: 0.4 }, 0.4).is_err());
-        assert_eq!(s.age(Stream::Cliff, 0.4), Some(0.4));
+        assert!(s.cliff(CliffReading { left: f32::NAN, right: 0.5, t: r(0.4) }, w(0.4)).is_err());
+        assert_eq!(s.age(Stream::Cliff, w(0.4)), Some(0.4));
     }
 
     #[test]
@@ -304,18 +316,18 @@ mod tests {
         let cases = [(0.5, 0.4), (0.25, 0.4), (0.175, 0.2), (0.10, 0.0), (0.05, 0.0), (0.0, 0.4), (2.0, 0.4)];
         for (range, want) in cases {
             let s = fed(0.0, 0.9, range);
-            let got = s.apply(frame(0.4, 0.0), 0.0).linear;
+            let got = s.apply(frame(0.4, 0.0), w(0.0)).linear;
             assert!((got - want).abs() < 1e-6, "range {range}: {got} not {want}");
-            assert_eq!(s.apply(frame(-0.2, 0.3), 0.0), frame(-0.2, 0.3), "backing is never slowed");
+            assert_eq!(s.apply(frame(-0.2, 0.3), w(0.0)), frame(-0.2, 0.3), "backing is never slowed");
         }
         let mut near = Safety::new(SafetyConfig { zero_means_near: true, ..Default::default() });
-        near.cliff(CliffReading { left: 0.9, right: 0.9, t: 0.0 }, 0.0).unwrap();
-        near.sonar(SonarReading { range: 0.0, t: 0.0 }, 0.0).unwrap();
-        near.odometry(0.0);
-        assert_eq!(near.apply(frame(0.4, 0.0), 0.0).linear, 0.0, "0 as too close: stop");
+        near.cliff(CliffReading { left: 0.9, right: 0.9, t: r(0.0) }, w(0.0)).unwrap();
+        near.sonar(SonarReading { range: 0.0, t: r(0.0) }, w(0.0)).unwrap();
+        near.odometry(w(0.0));
+        assert_eq!(near.apply(frame(0.4, 0.0), w(0.0)).linear, 0.0, "0 as too close: stop");
         let mut s = fed(0.0, 0.9, 0.08);
         let mut ev = vec![];
-        s.update(0.0, &mut ev);
+        s.update(w(0.0), &mut ev);
         assert!(matches!(ev[..], [SafetyEvent::Obstacle { range }] if (range - 0.08).abs() < 1e-6), "{ev:?}");
     }
 
@@ -330,7 +342,7 @@ mod tests {
                 cosmetic: [2.0, -1.0, 0.5, 0.5, 0.5, f64::INFINITY],
                 illum: [1; 6],
             },
-            0.0,
+            w(0.0),
         );
         assert_eq!(c.linear, MAX_LINEAR);
         assert_eq!(c.angular, 0.0);
@@ -345,30 +357,30 @@ mod tests {
         let mut s = fed(0.0, 0.9, 0.0);
         let mut out = Vec::new();
         // Unwatched: no effect.
-        assert!(s.gate(0.2).wheels);
-        s.master(true, 0.0);
+        assert!(s.gate(w(0.2)).wheels);
+        s.master(true, w(0.0));
         for i in 1..=4 {
             let t = f64::from(i) * 0.5;
-            s.cliff(CliffReading { left: 0.9, right: 0.9, t }, t).unwrap();
-            s.sonar(SonarReading { range: 0.0, t }, t).unwrap();
-            s.odometry(t);
-            s.master(false, t);
-            s.update(t, &mut out);
-            assert_eq!(s.gate(t).wheels, t <= 1.5, "at {t}");
+            s.cliff(CliffReading { left: 0.9, right: 0.9, t: r(t) }, w(t)).unwrap();
+            s.sonar(SonarReading { range: 0.0, t: r(t) }, w(t)).unwrap();
+            s.odometry(w(t));
+            s.master(false, w(t));
+            s.update(w(t), &mut out);
+            assert_eq!(s.gate(w(t)).wheels, t <= 1.5, "at {t}");
         }
         assert_eq!(out, vec![SafetyEvent::MasterLost { age: 2.0 }]);
-        assert_eq!(s.apply(frame(0.3, 1.0), 2.0), frame(0.0, 0.0));
-        assert_eq!(s.deadline(), Some(2.5));
+        assert_eq!(s.apply(frame(0.3, 1.0), w(2.0)), frame(0.0, 0.0));
+        assert_eq!(s.deadline(), Some(w(2.5)));
         out.clear();
-        s.master(true, 2.1);
-        s.update(2.1, &mut out);
+        s.master(true, w(2.1));
+        s.update(w(2.1), &mut out);
         assert_eq!(out, vec![SafetyEvent::MasterBack]);
-        assert!(s.gate(2.1).wheels);
+        assert!(s.gate(w(2.1)).wheels);
         // A watch whose first poll fails: lost after master_timeout.
         let mut s = fed(0.0, 0.9, 0.0);
-        s.master(false, 0.0);
-        assert!(s.gate(0.1).wheels);
-        assert!(s.master_lost(1.6));
+        s.master(false, w(0.0));
+        assert!(s.gate(w(0.1)).wheels);
+        assert!(s.master_lost(w(1.6)));
     }
 
     #[test]

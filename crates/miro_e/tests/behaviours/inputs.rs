@@ -8,7 +8,7 @@ fn bad_percepts_are_refused_and_change_nothing() {
     rig.set(Behaviour::TrackBall);
     rig.run(1.0, |_, _| {});
     let before = rig.ctl.activity();
-    let mut bad = rig.sim.sound_from(0.0, 1.0, rig.t);
+    let mut bad = rig.sim.sound_from(0.0, 1.0, rig.stamp());
     bad.azimuth = f64::NAN;
     rig.handle(Input::Sound(bad));
     rig.handle(Input::Ball(miro_e::percept::BallPercept {
@@ -16,7 +16,7 @@ fn bad_percepts_are_refused_and_change_nothing() {
         bearing: 0.0,
         elevation: 0.0,
         range_m: Some(f64::INFINITY),
-        t: rig.t,
+        t: rig.stamp(),
     }));
     let rejected = rig.events.iter().filter(|e| matches!(e.1, Event::Rejected(_))).count();
     assert_eq!(rejected, 2);

@@ -10,6 +10,7 @@ pub use miro_e::percept::wrap;
 pub use miro_e::safety::{SafetyEvent, Stream};
 pub use miro_e::sim::{Edge, Mover, Obstacle, Sim, SimConfig, Wall};
 pub use miro_rl_core::engagement::MotionState;
+pub use miro_rl_core::time::{RosTime, WallTime};
 pub use rand::{Rng, SeedableRng};
 pub use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -57,9 +58,19 @@ impl Rig {
         }
     }
 
+    /// The controller's wall clock now (the sim's clocks run together).
+    pub fn now(&self) -> WallTime {
+        WallTime::from_secs(self.t)
+    }
+
+    /// Robot time now: the stamp of what is sensed now.
+    pub fn stamp(&self) -> RosTime {
+        RosTime::from_secs(self.t)
+    }
+
     pub fn handle(&mut self, input: Input) {
         let mut ev = vec![];
-        self.ctl.handle(input, self.t, &mut ev);
+        self.ctl.handle(input, self.now(), &mut ev);
         self.events.extend(ev.into_iter().map(|e| (self.t, e)));
     }
 
@@ -74,7 +85,7 @@ impl Rig {
 
     /// A sound from `(x, y)` now (delivered after `latency`).
     pub fn sound(&mut self, x: f64, y: f64) {
-        let s = self.sim.sound_from(x, y, self.t + self.stamp_offset);
+        let s = self.sim.sound_from(x, y, self.stamp() + self.stamp_offset);
         self.send(Input::Sound(s));
     }
 
@@ -83,7 +94,7 @@ impl Rig {
     }
 
     pub fn step(&mut self) -> Command {
-        let t = self.t;
+        let t = self.stamp();
         if self.feed[Stream::Odometry as usize] {
             self.handle(Input::Odom(self.sim.odom(t)));
         }
@@ -107,13 +118,13 @@ impl Rig {
                 self.send(Input::Face(f));
             }
         }
-        let (due, later): (Vec<_>, Vec<_>) = self.queue.drain(..).partition(|(at, _)| *at <= t + 1e-9);
+        let (due, later): (Vec<_>, Vec<_>) = self.queue.drain(..).partition(|(at, _)| *at <= self.t + 1e-9);
         self.queue = later;
         for (_, i) in due {
             self.handle(i);
         }
         self.handle(Input::Tick);
-        let c = self.ctl.control(t);
+        let c = self.ctl.control(self.now());
         self.sim.step(&c, self.dt);
         self.t += self.dt;
         self.tick += 1;

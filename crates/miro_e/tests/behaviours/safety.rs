@@ -56,7 +56,7 @@ fn driving_at_a_table_edge_stops_before_it_every_time() {
             );
             before = r.sim.sensor_beyond();
             worst_sensor = worst_sensor.max(before[0].max(before[1]));
-            met_edge |= r.ctl.safety().gate(r.t).cliff;
+            met_edge |= r.ctl.safety().gate(r.now()).cliff;
         });
         met[k] += usize::from(met_edge);
         assert!(rig.sim.centre_beyond() < 0.0, "run {run} ({b:?}): off the table");
@@ -112,7 +112,7 @@ fn a_wall_stops_the_approach() {
         assert!(rig.last.unwrap().linear < 1e-3, "stopped: {:?}", rig.last);
         assert!(
             rig.events.iter().any(|e| matches!(e.1, Event::Safety(SafetyEvent::Obstacle { .. })))
-                || rig.ctl.safety().gate(rig.t).forward < 0.2
+                || rig.ctl.safety().gate(rig.now()).forward < 0.2
         );
     }
     println!("closest approach of the sonar to the wall over 40 runs: {lo:.3}..{hi:.3} m");

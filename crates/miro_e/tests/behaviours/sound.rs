@@ -14,7 +14,7 @@ fn the_robot_ends_facing_a_sound_from_all_around() {
         assert_eq!(rig.last.unwrap().cosmetic[4], 0.8, "ears up");
         let c = rig.last.unwrap();
         assert_eq!((c.linear, c.angular, c.joints[2]), (0.0, 0.0, 0.0), "nothing heard: holds still");
-        let s = rig.sim.sound_from(sx, sy, rig.t);
+        let s = rig.sim.sound_from(sx, sy, rig.stamp());
         rig.handle(Input::Sound(s));
         assert_eq!(rig.ctl.activity(), Activity::OrientingToSound);
         assert_eq!(rig.ctl.motion(), MotionState::RespondingToSound);
@@ -32,19 +32,19 @@ fn the_robot_ends_facing_a_sound_from_all_around() {
 fn a_new_sound_turns_the_robot_again_and_a_faint_one_does_not() {
     let mut rig = Rig::new(ControllerConfig::default(), Pose::default());
     rig.set(Behaviour::RespondToSound);
-    let s = rig.sim.sound_from(0.0, 2.0, rig.t);
+    let s = rig.sim.sound_from(0.0, 2.0, rig.stamp());
     rig.handle(Input::Sound(s));
     rig.run(4.0, |_, _| {});
     assert!(rig.sim.bearing_to(0.0, 2.0).0.abs() < 10.0 * DEG);
-    let mut faint = rig.sim.sound_from(2.0, -2.0, rig.t);
+    let mut faint = rig.sim.sound_from(2.0, -2.0, rig.stamp());
     faint.confidence = 0.1;
     rig.handle(Input::Sound(faint));
     rig.run(3.0, |_, _| {});
     assert!(rig.sim.bearing_to(0.0, 2.0).0.abs() < 10.0 * DEG, "a faint sound is ignored");
     // A new sound while the head is still turned from the last one: azimuth is head-relative.
     rig.sim.joints[2] = 0.4;
-    rig.handle(Input::Joints(rig.sim.joint_reading(rig.t)));
-    let s = rig.sim.sound_from(-2.0, -1.0, rig.t);
+    rig.handle(Input::Joints(rig.sim.joint_reading(rig.stamp())));
+    let s = rig.sim.sound_from(-2.0, -1.0, rig.stamp());
     rig.handle(Input::Sound(s));
     rig.run(5.0, |_, _| {});
     assert!(rig.sim.bearing_to(-2.0, -1.0).0.abs() < 10.0 * DEG, "{}", rig.sim.bearing_to(-2.0, -1.0).0 / DEG);
