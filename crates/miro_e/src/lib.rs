@@ -7,11 +7,13 @@
 //! - [`percept`]: ball, face and sound percepts and the sensor readings the controller uses.
 //! - [`safety`]: cliff, sonar and stale-stream gating applied last to every control frame.
 //! - [`controller`]: the closed-loop behaviours (`handle` / `deadline` / `control`).
+//! - [`arbiter`]: which behaviour runs, from the energy decision and the engagement actions.
 //! - [`view`]: where the head cameras are and point; where the mock's person and ball lie in them.
 //! - [`room`]: the mock's table top, walls, ball and sound sources (cliff and sonar from [`sim`]).
 //! - [`vocab`]: every word that crosses a topic (the core's, re-exported, and the robot's).
 //! - [`sim`]: a tiny kinematic world that closes the controller's loop in tests and benches.
 
+pub mod arbiter;
 pub mod behaviour;
 pub mod controller;
 pub mod limits;
