@@ -108,8 +108,15 @@ class Behaviours(unittest.TestCase):
 
     def test_3_it_ends_facing_a_sound(self):
         src = rospy.get_param("~world/sounds")[0]
+        n_odom = self.odom.count
         self.teleport.publish(Pose2D(0.3, 0.0, 0.0))
-        time.sleep(0.3)
+
+        def there():
+            # Odometry from after the teleport shows the robot there (it may be turning in place).
+            return self.odom.count > n_odom and math.hypot(self.pose()[0] - 0.3, self.pose()[1]) < 0.02
+
+        moved = wait_for(there, 5)
+        self.assertTrue(moved, "the teleport to (0.3, 0) did not show on odometry within 5 s: %s" % (self.pose(),))
         x, y, th = self.pose()
         start_error = wrap(math.atan2(src["y"] - y, src["x"] - x) - th)
         n = self.act("respond_to_sound")
