@@ -34,7 +34,7 @@ controller:
     report_lost_after: 8.0 # s of searching before ball_lost / ball_not_found is reported
   sound:
     min_confidence: 0.3   # sound events below this are ignored
-    facing_tolerance: 0.087 # rad (5 degrees): faced_sound
+    facing_tolerance: 0.08726646259971647 # rad (5 degrees): faced_sound
   face:
     lost_after: 1.0
     report_lost_after: 4.0

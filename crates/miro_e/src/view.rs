@@ -257,4 +257,31 @@ mod tests {
         assert!(walk(f64::NAN).validate().is_err());
         assert!(walk(0.1).validate().is_ok());
     }
+
+    /// Why the face_tracking rostest's per-message error has a floor (see its launch file): with
+    /// the head's axis exactly on a face 0.4 m away and 0.12 m above the cameras, and the head at
+    /// detect_face's pose (cameras 51 degrees up), the two cameras' head-relative bearings
+    /// (`bearing + divergence`, what `percept::body_bearing` and the test both use) are 7.0
+    /// degrees either side: 4.3 of stereo parallax (cameras 6 cm apart) and 2.7 because the face is
+    /// 27 degrees below the tilted optical axis. Neither is modelled by `body_bearing`.
+    #[test]
+    fn the_two_cameras_disagree_about_a_near_face_below_their_axis() {
+        use crate::controller::FaceConfig;
+        let face = FaceConfig::default();
+        let joints = [JOINT_DEFAULT[0], face.lift, 0.0, face.pitch];
+        let pose = Pose { x: 0.0, y: 0.0, theta: 0.0 };
+        let target = [CAMERA_FORWARD + 0.4, 0.0, 0.42];
+        let head_relative = |camera: Camera| {
+            let cam = CameraPose::of(camera, &pose, &joints);
+            let p = cam.to_camera(target);
+            (p[1].atan2(p[0]) + camera.offset()) / DEG
+        };
+        let (left, right) = (head_relative(Camera::Left), head_relative(Camera::Right));
+        assert!((left + 6.99).abs() < 0.01 && (right - 6.99).abs() < 0.01, "{left} {right}");
+        // Level cameras: the parallax alone.
+        let level = [JOINT_DEFAULT[0], LIFT_LEVEL, 0.0, 0.0];
+        let cam = CameraPose::of(Camera::Left, &pose, &level);
+        let p = cam.to_camera([CAMERA_FORWARD + 0.4, 0.0, CAMERA_HEIGHT]);
+        assert!(((p[1].atan2(p[0]) + CAMERA_DIVERGENCE) / DEG + 4.29).abs() < 0.01);
+    }
 }
