@@ -113,19 +113,17 @@ pub struct Report {
 }
 
 impl Report {
-    /// Logs one of the controller's events and keeps what the status reports of it; the status
-    /// event to publish, `None` for a refused input (`Err`: what to count and warn about).
+    /// Keeps what `behaviour/status` reports of one of the controller's events: the status
+    /// event to publish, or (`Err`) a refused input to count and warn about.
     pub fn note(&mut self, e: &Event) -> Result<StatusEvent, String> {
         Ok(match e {
             Event::Activity { .. } => StatusEvent::Activity,
             Event::Outcome(o) => {
-                ros_info!("{}: {}", o.behaviour.label(), o.label());
                 self.last_outcome = o.label().into();
                 self.last_success = o.is_success();
                 StatusEvent::Outcome
             }
             Event::Safety(s) => {
-                log_safety(s);
                 self.safety_event = s.label().into();
                 StatusEvent::Safety
             }
@@ -143,7 +141,16 @@ impl Report {
     }
 }
 
-fn log_safety(s: &SafetyEvent) {
+/// Logs an outcome or a safety event (to /rosout).
+pub fn log(e: &Event) {
+    let s = match e {
+        Event::Outcome(o) => {
+            ros_info!("{}: {}", o.behaviour.label(), o.label());
+            return;
+        }
+        Event::Safety(s) => s,
+        _ => return,
+    };
     let label = s.label();
     match *s {
         SafetyEvent::Recovered { .. }

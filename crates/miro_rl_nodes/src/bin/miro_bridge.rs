@@ -76,6 +76,7 @@ impl Bridge {
         let mut events = Vec::new();
         self.ctl.handle(input, now, &mut events);
         for e in &events {
+            bridge::log(e);
             match self.report.note(e) {
                 Ok(kind) => {
                     self.motion_changed |= kind == StatusEvent::Activity;
