@@ -6,7 +6,7 @@
 
 use miro_e::arbiter::Arbiter;
 use miro_e::behaviour::Command;
-use miro_e::controller::{Controller, Event};
+use miro_e::controller::{Controller, Event, Input};
 use miro_e::limits::JOINT_NAMES;
 use miro_e::percept::{
     BallPercept, Camera, CliffReading, FacePercept, JointReading, OdomReading, SonarReading, SoundPercept,
@@ -94,6 +94,31 @@ pub fn faces(m: &miro_rl_msgs::Faces, t: RosTime) -> Result<Vec<FacePercept>, St
 
 pub fn sound(m: &miro_rl_msgs::Sound, t: RosTime) -> SoundPercept {
     SoundPercept { azimuth: m.azimuth.into(), confidence: m.confidence.into(), t }
+}
+
+/// The controller's inputs of one percept message, and whether the message refreshes its feed's
+/// age on `behaviour/status` (a valid one does, "nothing seen" included; one the controller will
+/// refuse does not).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Percepts {
+    pub inputs: Vec<Input>,
+    pub fresh: bool,
+}
+
+pub fn ball_inputs(m: &miro_rl_msgs::Ball, t: RosTime) -> Result<Percepts, String> {
+    Ok(match ball(m, t)? {
+        None => Percepts { inputs: vec![], fresh: true },
+        Some(b) => Percepts { fresh: b.check().is_ok(), inputs: vec![Input::Ball(b)] },
+    })
+}
+
+pub fn face_inputs(m: &miro_rl_msgs::Faces, t: RosTime) -> Result<Percepts, String> {
+    Ok(Percepts { inputs: faces(m, t)?.into_iter().map(Input::Face).collect(), fresh: true })
+}
+
+pub fn sound_inputs(m: &miro_rl_msgs::Sound, t: RosTime) -> Percepts {
+    let s = sound(m, t);
+    Percepts { fresh: s.check().is_ok(), inputs: vec![Input::Sound(s)] }
 }
 
 /// What the bridge keeps the age of, for `behaviour/status` (none of them stops anything: the
@@ -353,6 +378,26 @@ mod tests {
         assert_eq!(ball(&m, T).unwrap(), None);
         m.camera = "middle".into();
         assert!(ball(&m, T).unwrap_err().contains("\"middle\""));
+    }
+
+    #[test]
+    fn percept_messages_refresh_their_feed_only_when_valid() {
+        let m = miro_rl_msgs::Ball { camera: "left".into(), seen: false, ..Default::default() };
+        assert_eq!(ball_inputs(&m, T).unwrap(), Percepts { inputs: vec![], fresh: true });
+        let m = miro_rl_msgs::Ball { camera: "left".into(), seen: true, bearing: f32::NAN, ..Default::default() };
+        let p = ball_inputs(&m, T).unwrap();
+        assert_eq!((p.inputs.len(), p.fresh), (1, false), "handed over (and refused there), not fresh");
+        let m = miro_rl_msgs::Sound { azimuth: 0.3, confidence: 0.8, ..Default::default() };
+        assert!(sound_inputs(&m, T).fresh);
+        let m = miro_rl_msgs::Sound { azimuth: 0.3, confidence: 7.0, ..Default::default() };
+        assert!(!sound_inputs(&m, T).fresh);
+        let m = miro_rl_msgs::Faces {
+            camera: "left".into(),
+            width: 0,
+            faces: vec![Default::default()],
+            ..Default::default()
+        };
+        assert!(face_inputs(&m, T).is_err());
     }
 
     #[test]

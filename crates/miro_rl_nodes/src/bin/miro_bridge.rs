@@ -13,7 +13,7 @@ use miro_e::touch::{TouchDecoder, TouchEvent, UndefinedBits};
 use miro_e::vocab::{EnergyAction, EngageAction, Feed, StatusEvent, Vocab};
 use miro_rl_core::freshness::Freshness;
 use miro_rl_core::time::WallTime;
-use miro_rl_nodes::bridge::{self, Outputs, Report};
+use miro_rl_nodes::bridge::{self, Outputs, Percepts, Report};
 use miro_rl_nodes::common::{self, input_stamp, ros_time, Clock, Refusals, Shared, StartError};
 use miro_rl_nodes::iface::{miro_bridge::Params, topics as t};
 use miro_rl_nodes::msgs::{miro2_msg, miro_rl_msgs};
@@ -96,35 +96,17 @@ impl Bridge {
         self.fresh.seen(feed, self.clock.now(), &mut Vec::new());
     }
 
-    fn on_ball(&mut self, m: &miro_rl_msgs::Ball) {
-        match bridge::ball(m, input_stamp(m.header.stamp, "ball")) {
-            Ok(None) => self.seen(Feed::Ball),
-            Ok(Some(b)) => {
-                if b.check().is_ok() {
-                    self.seen(Feed::Ball);
+    /// One percept message: its inputs handed over, its feed refreshed when valid.
+    fn on_percepts(&mut self, feed: Feed, p: Result<Percepts, String>) {
+        match p {
+            Ok(p) => {
+                if p.fresh {
+                    self.seen(feed);
                 }
-                self.feed(Ok(Input::Ball(b)));
+                p.inputs.into_iter().for_each(|i| self.feed(Ok(i)));
             }
             Err(e) => self.refused.refuse(e),
         }
-    }
-
-    fn on_faces(&mut self, m: &miro_rl_msgs::Faces) {
-        match bridge::faces(m, input_stamp(m.header.stamp, "faces")) {
-            Ok(faces) => {
-                self.seen(Feed::Faces);
-                faces.into_iter().for_each(|f| self.feed(Ok(Input::Face(f))));
-            }
-            Err(e) => self.refused.refuse(e),
-        }
-    }
-
-    fn on_sound(&mut self, m: &miro_rl_msgs::Sound) {
-        let sound = bridge::sound(m, input_stamp(m.header.stamp, "sound"));
-        if sound.check().is_ok() {
-            self.seen(Feed::Sound);
-        }
-        self.feed(Ok(Input::Sound(sound)));
     }
 
     fn on_decision(&mut self, m: &miro_rl_msgs::EnergyDecision) {
@@ -201,38 +183,31 @@ fn start() -> Result<(), StartError> {
         out: Outputs::new(&robot)?,
         clock,
     });
-    let b = node.clone();
-    let _battery = common::subscribe(&t::SENSOR_BATTERY, &robot, 10, move |m| b.lock().on_battery(&m))?;
-    let b = node.clone();
-    let _head = common::subscribe(&t::SENSOR_TOUCH_HEAD, &robot, 50, move |m| b.lock().on_touch(true, m.data))?;
-    let b = node.clone();
-    let _body = common::subscribe(&t::SENSOR_TOUCH_BODY, &robot, 50, move |m| b.lock().on_touch(false, m.data))?;
-    let b = node.clone();
-    let _odom = common::subscribe(&t::SENSOR_ODOM, &robot, 5, move |m| {
-        b.lock().feed(Ok(Input::Odom(bridge::odom(&m, input_stamp(m.header.stamp, "odometry")))))
-    })?;
-    let b = node.clone();
-    let _joints = common::subscribe(&t::SENSOR_JOINTS, &robot, 5, move |m| {
-        b.lock().feed(bridge::joints(&m, input_stamp(m.header.stamp, "kinematic_joints")).map(Input::Joints))
-    })?;
-    let b = node.clone();
-    let _cliff = common::subscribe(&t::SENSOR_CLIFF, &robot, 5, move |m| {
-        b.lock().feed(bridge::cliff(&m, ros_time()).map(Input::Cliff))
-    })?;
-    let b = node.clone();
-    let _sonar = common::subscribe(&t::SENSOR_SONAR, &robot, 5, move |m| {
-        b.lock().feed(Ok(Input::Sonar(bridge::sonar(&m, input_stamp(m.header.stamp, "sonar")))))
-    })?;
-    let b = node.clone();
-    let _ball = common::subscribe(&t::BALL, &robot, 10, move |m| b.lock().on_ball(&m))?;
-    let b = node.clone();
-    let _faces = common::subscribe(&t::FACES, &robot, 10, move |m| b.lock().on_faces(&m))?;
-    let b = node.clone();
-    let _sound = common::subscribe(&t::SOUND, &robot, 10, move |m| b.lock().on_sound(&m))?;
-    let b = node.clone();
-    let _decision = common::subscribe(&t::ENERGY_DECISION, &robot, 10, move |m| b.lock().on_decision(&m))?;
-    let b = node.clone();
-    let _action = common::subscribe(&t::ENGAGEMENT_ACTION, &robot, 10, move |m| b.lock().on_action(&m))?;
+    // Each callback takes the node's state; the subscribers live as long as `start`.
+    macro_rules! on {
+        ($spec:expr, $queue:expr, |$b:ident, $m:ident| $body:expr) => {{
+            let node = node.clone();
+            common::subscribe(&$spec, &robot, $queue, move |$m| {
+                let mut $b = node.lock();
+                $body
+            })?
+        }};
+    }
+    let stamp = |h: &miro_rl_nodes::msgs::std_msgs::Header, what| input_stamp(h.stamp, what);
+    let _subscribers = [
+        on!(t::SENSOR_BATTERY, 10, |b, m| b.on_battery(&m)),
+        on!(t::SENSOR_TOUCH_HEAD, 50, |b, m| b.on_touch(true, m.data)),
+        on!(t::SENSOR_TOUCH_BODY, 50, |b, m| b.on_touch(false, m.data)),
+        on!(t::SENSOR_ODOM, 5, |b, m| b.feed(Ok(Input::Odom(bridge::odom(&m, stamp(&m.header, "odometry")))))),
+        on!(t::SENSOR_JOINTS, 5, |b, m| b.feed(bridge::joints(&m, stamp(&m.header, "joints")).map(Input::Joints))),
+        on!(t::SENSOR_CLIFF, 5, |b, m| b.feed(bridge::cliff(&m, ros_time()).map(Input::Cliff))),
+        on!(t::SENSOR_SONAR, 5, |b, m| b.feed(Ok(Input::Sonar(bridge::sonar(&m, stamp(&m.header, "sonar")))))),
+        on!(t::BALL, 10, |b, m| b.on_percepts(Feed::Ball, bridge::ball_inputs(&m, stamp(&m.header, "ball")))),
+        on!(t::FACES, 10, |b, m| b.on_percepts(Feed::Faces, bridge::face_inputs(&m, stamp(&m.header, "faces")))),
+        on!(t::SOUND, 10, |b, m| b.on_percepts(Feed::Sound, Ok(bridge::sound_inputs(&m, stamp(&m.header, "sound"))))),
+        on!(t::ENERGY_DECISION, 10, |b, m| b.on_decision(&m)),
+        on!(t::ENGAGEMENT_ACTION, 10, |b, m| b.on_action(&m)),
+    ];
     let b = node.clone();
     bridge::watch_master(params.master_period, move |answered| b.lock().feed(Ok(Input::Master(answered))));
     ros_info!("bridging /{robot}: closed-loop control at {} Hz", params.control_rate);
