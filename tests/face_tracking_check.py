@@ -159,8 +159,14 @@ class FaceTracking(unittest.TestCase):
 
     def test_2_the_ball_ends_centred_at_the_approach_distance(self):
         want = rospy.get_param("~approach_distance")
+        n_odom = self.odom.count
         self.teleport.publish(Pose2D(0.3, 0.0, 0.0))
-        time.sleep(0.3)
+
+        def there():
+            # Odometry from after the teleport shows the robot there (it may be turning in place).
+            return self.odom.count > n_odom and math.hypot(self.pose()[0] - 0.3, self.pose()[1]) < 0.02
+
+        self.assertTrue(wait_for(there, 5), "the teleport to (0.3, 0) did not show on odometry: %s" % (self.pose(),))
         n = self.act("track_ball")
         t0 = time.time()
         reached = wait_for(lambda: [t for t, m in self.status.all[n:] if m.last_outcome == "ball_reached"], 40)
