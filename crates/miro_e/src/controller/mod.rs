@@ -6,6 +6,11 @@
 //! its control tick ([`Controller::control`]), and calls `handle(Input::Tick, ..)` no later than
 //! [`Controller::deadline`]. Every frame passes through [`Safety::apply`] last.
 //!
+//! Two clocks, as two types: `now` is the caller's wall clock ([`WallTime`]: arrival, timeouts,
+//! staleness, holds), and a percept's or reading's stamp is robot time
+//! ([`miro_rl_core::time::RosTime`]), used only to place percepts against the odometry and joint
+//! readings taken at the same moment.
+//!
 //! Targets are kept in the odometry ("world") frame: a ball, face or sound direction seen
 //! while the robot turns stays where it was, and the head and body turn towards it from
 //! wherever they are. Without odometry the world frame is the body frame (and the safety layer
