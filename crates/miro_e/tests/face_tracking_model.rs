@@ -11,7 +11,9 @@
 //! two cameras put the face 7 deg either side of the head's axis (view.rs), the controller follows
 //! the latest message, so the head hops between the two estimates and a bin passes only if it
 //! holds a message from the camera whose estimate the head is on: the pass rate follows the
-//! vision node's frame rate, not the tolerance. Run: `cargo test -p miro_e --test face_tracking_model -- --ignored --nocapture`.
+//! vision node's frame rate, not the tolerance.
+//!
+//! Run: `cargo test -p miro_e --test face_tracking_model -- --ignored --nocapture`.
 use miro_e::behaviour::{Behaviour, Pose};
 use miro_e::controller::{Controller, ControllerConfig, Input};
 use miro_e::percept::{CameraAxis, CliffReading, FacePercept, JointReading, OdomReading, SonarReading};
