@@ -18,7 +18,8 @@ import rospy
 import rostest
 import yaml
 from miro2_msg.msg import BatteryState
-from miro_rl_msgs.msg import BatteryVoltage, BehaviourStatus, EnergyDecision, EnergyStatus, EngagementStatus, Person, TouchEvent
+from miro_rl_msgs.msg import (BatteryVoltage, BehaviourStatus, EnergyDecision, EnergyStatus, EngagementStatus, Person,
+                              TouchEvent)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray, String, UInt16, UInt32MultiArray
 
