@@ -7,11 +7,12 @@
 use miro_e::arbiter::Arbiter;
 use miro_e::behaviour::Command;
 use miro_e::controller::{Controller, Event, Input};
-use miro_e::limits::JOINT_NAMES;
+use miro_e::limits::{check_voltage, JOINT_NAMES};
 use miro_e::percept::{
     BallPercept, Camera, CliffReading, FacePercept, JointReading, OdomReading, SonarReading, SoundPercept,
 };
 use miro_e::safety::SafetyEvent;
+use miro_e::touch::TouchEvent;
 use miro_e::vocab::{Feed, SafetyStale, StatusEvent};
 use miro_rl_core::freshness::{Freshness, Thresholds};
 use miro_rl_core::time::{RosTime, WallTime};
@@ -19,7 +20,20 @@ use rosrust::{ros_info, ros_warn};
 
 use crate::common::{self, NodeError, Topic};
 use crate::iface::topics;
-use crate::msgs::{geometry_msgs, miro_rl_msgs, nav_msgs, sensor_msgs, std_msgs};
+use crate::msgs::{geometry_msgs, miro2_msg, miro_rl_msgs, nav_msgs, sensor_msgs, std_msgs};
+
+/// The battery voltage to relay, stamped `t` (the reading's own stamp, through
+/// `common::input_stamp`), or why it is refused (not finite, or outside what MiRo-E can read).
+pub fn voltage(m: &miro2_msg::BatteryState, t: RosTime) -> Result<miro_rl_msgs::BatteryVoltage, String> {
+    check_voltage(f64::from(m.voltage))
+        .map(|v| miro_rl_msgs::BatteryVoltage { header: common::header(t, ""), voltage: v as f32 })
+        .map_err(|e| format!("battery reading (not relayed): {e}"))
+}
+
+/// A touch event decoded at `t` (MiRo-E's touch messages carry no stamp).
+pub fn touch_event(e: TouchEvent, t: RosTime) -> miro_rl_msgs::TouchEvent {
+    miro_rl_msgs::TouchEvent { header: common::header(t, ""), kind: e.label().into() }
+}
 
 /// The heading of a quaternion (rotation about z), radians.
 pub fn yaw(q: &geometry_msgs::Quaternion) -> f64 {
@@ -340,6 +354,19 @@ mod tests {
     use super::*;
 
     const T: RosTime = RosTime::from_secs(12.5);
+
+    #[test]
+    fn a_sane_voltage_is_relayed_with_its_stamp_and_an_absurd_one_refused() {
+        let m = miro2_msg::BatteryState { voltage: 4.9, ..Default::default() };
+        let v = voltage(&m, T).unwrap();
+        assert_eq!((v.voltage, v.header.stamp.seconds()), (4.9, 12.5));
+        for bad in [f32::NAN, f32::INFINITY, -4.8, 0.0, 250.0] {
+            let m = miro2_msg::BatteryState { voltage: bad, ..Default::default() };
+            assert!(voltage(&m, T).unwrap_err().starts_with("battery reading (not relayed)"), "{bad}");
+        }
+        let e = touch_event(TouchEvent::EndSignal, T);
+        assert_eq!((e.kind.as_str(), e.header.stamp.seconds()), ("end_signal", 12.5));
+    }
 
     #[test]
     fn odometry_heading_comes_from_the_quaternion() {

@@ -8,7 +8,6 @@
 
 use miro_e::arbiter::Arbiter;
 use miro_e::controller::{Controller, Input};
-use miro_e::limits::check_voltage;
 use miro_e::touch::{TouchDecoder, TouchEvent, UndefinedBits};
 use miro_e::vocab::{EnergyAction, EngageAction, Feed, StatusEvent, Vocab};
 use miro_rl_core::freshness::Freshness;
@@ -35,23 +34,15 @@ struct Bridge {
 
 impl Bridge {
     fn on_battery(&mut self, m: &miro2_msg::BatteryState) {
-        let stamp = input_stamp(m.header.stamp, "battery reading");
-        match check_voltage(f64::from(m.voltage)) {
-            Ok(v) => self
-                .out
-                .voltage
-                .send(miro_rl_msgs::BatteryVoltage { header: common::header(stamp, ""), voltage: v as f32 }),
-            Err(e) => self.refused.refuse(format_args!("battery reading (not relayed): {e}")),
+        match bridge::voltage(m, input_stamp(m.header.stamp, "battery reading")) {
+            Ok(v) => self.out.voltage.send(v),
+            Err(e) => self.refused.refuse(e),
         }
     }
 
     fn publish_touch(&mut self, r: Result<Option<TouchEvent>, UndefinedBits>) {
         match r {
-            // Stamped when decoded: MiRo-E's touch messages (std_msgs/UInt16) carry no stamp.
-            Ok(Some(e)) => self
-                .out
-                .touch
-                .send(miro_rl_msgs::TouchEvent { header: common::header(ros_time(), ""), kind: e.label().into() }),
+            Ok(Some(e)) => self.out.touch.send(bridge::touch_event(e, ros_time())),
             Ok(None) => {}
             Err(e) => self.refused.refuse(format_args!("touch reading: {e}")),
         }
