@@ -70,9 +70,9 @@ pub enum NodeError {
 /// then `body`. A start-up error is logged to /rosout and stderr with its causes and the process
 /// exits 1; a panic exits 101 (see the module docs).
 pub fn run(name: &str, body: impl FnOnce() -> Result<(), StartError>) {
-    // Started normally, the process becomes the node's supervisor (see `supervise`) and never
+    // Started normally, the process becomes the node's supervisor (see `worker`) and never
     // returns; its worker, and a node with MIRO_RL_SUPERVISE=0, go on.
-    crate::supervise::supervise_unless_worker(name);
+    crate::worker::supervise_unless_worker(name);
     let node = name.to_string();
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
@@ -83,7 +83,7 @@ pub fn run(name: &str, body: impl FnOnce() -> Result<(), StartError>) {
         default_hook(info);
         std::process::exit(101);
     }));
-    let started = crate::supervise::try_init(name).map_err(|e| NodeError::Master(Box::new(e)).into());
+    let started = crate::worker::try_init(name).map_err(|e| NodeError::Master(Box::new(e)).into());
     if let Err(e) = started.and_then(|_| body()) {
         let text = Chain(e.as_ref()).to_string();
         if rosrust::is_initialized() {

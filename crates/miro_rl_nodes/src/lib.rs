@@ -5,4 +5,7 @@ pub mod common;
 pub mod iface;
 pub mod msgs;
 pub mod reorder;
-pub mod supervise;
+pub mod worker;
+
+/// The supervisor every node runs under (its own crate: no ROS); [`worker`] is the node side.
+pub use miro_supervise as supervise;

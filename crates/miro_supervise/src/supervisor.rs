@@ -129,6 +129,8 @@ pub fn supervise(name: &str, master_uri: &str) -> i32 {
     };
     s.log(&format!("supervising {name} on {master_uri} (poll every {period} s)"));
     let started = Instant::now();
+    let wall = || WallTime::from_secs(started.elapsed().as_secs_f64());
+    let instant = |t: WallTime| Duration::try_from_secs_f64(t.secs()).map_or(started, |d| started + d);
     let period = Duration::from_secs_f64(period);
     let mut events = Vec::new();
     let mut next_poll = Instant::now();
@@ -171,17 +173,22 @@ pub fn supervise(name: &str, master_uri: &str) -> i32 {
             next_poll = Instant::now() + period;
             let obs = s.master.observe(s.watch.worker_uri(), s.worker.as_ref().map(Worker::pid));
             let unreachable = obs == crate::Observation::Unreachable;
-            if unreachable && s.worker.is_none() && waiting_said.is_none_or(|t| t.elapsed() > Duration::from_secs(10)) {
+            if unreachable && s.worker.is_none() && waiting_said.map_or(true, |t| t.elapsed() > Duration::from_secs(10))
+            {
                 s.log(&format!("waiting for the master at {master_uri}"));
                 waiting_said = Some(Instant::now());
             }
-            let now = WallTime::from_secs(started.elapsed().as_secs_f64());
+            let now = wall();
             events.clear();
             s.watch.handle(obs, now, &mut events);
             for e in std::mem::take(&mut events) {
                 if let Some(code) = s.act(e, now) {
                     return code;
                 }
+            }
+            // A restart held back by the backoff is tried when it is due, not up to a period later.
+            if let Some(due) = s.watch.deadline().map(instant).filter(|due| *due > Instant::now()) {
+                next_poll = next_poll.min(due);
             }
         }
         std::thread::sleep(TICK);

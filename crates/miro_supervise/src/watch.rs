@@ -130,6 +130,13 @@ impl Watch {
         self.phase == Phase::Running && !self.down
     }
 
+    /// When the watch wants the next observation at the latest: the time a restart held back by
+    /// the backoff ([`Event::Backoff`]) becomes due; `None` when nothing waits (the regular poll
+    /// period is then the caller's).
+    pub fn deadline(&self) -> Option<WallTime> {
+        self.pending.as_ref().and(self.not_before)
+    }
+
     /// The worker was (re)started.
     pub fn spawned(&mut self) {
         self.phase = Phase::Starting;
@@ -431,10 +438,27 @@ mod tests {
         let ev = run(&mut w, up(12, Registration::Absent, None), 1.5);
         // The first restart (at 1.0) did not register yet: the next waits min_backoff after it.
         assert!(matches!(&ev[..], [Event::Backoff { at, .. }] if *at == WallTime::from_secs(2.0)), "{ev:?}");
+        assert_eq!(w.deadline(), Some(WallTime::from_secs(2.0)));
         // Its init was still retrying and reached master 12: no restart needed.
         let ev = run(&mut w, up(12, ours(), None), 1.8);
         assert_eq!(ev, [Event::Registered { uri: "http://localhost:1/".into() }]);
+        assert_eq!(w.deadline(), None, "nothing waits any more");
         assert!(run(&mut w, up(12, ours(), None), 5.0).is_empty());
+    }
+
+    #[test]
+    fn a_held_back_restart_happens_at_its_deadline() {
+        let mut w = started();
+        assert_eq!(w.deadline(), None);
+        run(&mut w, up(11, Registration::Absent, None), 1.0);
+        w.spawned();
+        let ev = run(&mut w, up(12, Registration::Absent, None), 1.2);
+        assert!(matches!(ev[..], [Event::Backoff { .. }]), "{ev:?}");
+        let at = w.deadline().expect("a restart waits");
+        assert!(run(&mut w, up(12, Registration::Absent, None), at.secs() - 0.01).is_empty(), "not before");
+        let ev = run(&mut w, up(12, Registration::Absent, None), at.secs());
+        assert_eq!(ev, [Event::Restart { reason: "a new master (pid 12, was 11)".into() }]);
+        assert_eq!(w.deadline(), None);
     }
 
     #[test]

@@ -2,10 +2,13 @@
 //! supervisor must not be a ROS node itself, and must never hang on a master that does not answer.
 //!
 //! The XML (values, calls, responses, faults) is the `dxr` crate's; the transport is ours: plain
-//! HTTP/1.0 POST over a `TcpStream` with connect, read and write timeouts (XML-RPC clients built
-//! on `dxr` or `xml-rpc` bring an HTTP stack without them, or an async runtime). An answer is
-//! measured before `dxr` parses it: nesting deeper than [`MAX_DEPTH`] is refused, not parsed into
-//! a stack overflow.
+//! HTTP/1.0 POST over a `TcpStream` with connect, read and write timeouts. Not `xml-rpc` (in
+//! Cargo.lock through rosrust): its `Client` sets no timeouts and lets none be set (a master
+//! that accepts and never answers would hang the supervisor), and its XML encoder and parser
+//! are private, so they cannot be put behind a transport that has timeouts. `dxr`'s client
+//! (`dxr_client`) brings an async HTTP stack; its XML types are all that is needed here. An
+//! answer is measured before `dxr` parses it: nesting deeper than [`MAX_DEPTH`] is refused, not
+//! parsed into a stack overflow.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -88,9 +91,9 @@ impl TryFrom<dxr::Value> for Value {
             dxr::Value::Base64(b) => Value::Base64(b),
             dxr::Value::DateTime(t) => Value::DateTime(t),
             dxr::Value::Array(a) => Value::Array(a.into_iter().map(Value::try_from).collect::<Result<_, _>>()?),
-            dxr::Value::Struct(m) => Value::Struct(
-                m.into_iter().map(|(k, v)| Ok((k, Value::try_from(v)?))).collect::<Result<_, Error>>()?,
-            ),
+            dxr::Value::Struct(m) => {
+                Value::Struct(m.into_iter().map(|(k, v)| Ok((k, Value::try_from(v)?))).collect::<Result<_, Error>>()?)
+            }
             dxr::Value::Nil => Value::Nil,
             other => return Err(Error::Malformed(format!("unsupported value {other:?}"))),
         })
@@ -130,33 +133,46 @@ pub fn encode_call(method: &str, params: &[Value]) -> Result<String, Error> {
     Ok(format!("<?xml version=\"1.0\"?>{xml}"))
 }
 
-/// Deepest nesting of arrays and structs accepted. A ROS master's answers nest a few levels (the
-/// param tree, the system state); an answer nested deeper is refused, not parsed into a stack
-/// overflow (which aborts the process, supervisor and node with it).
-pub const MAX_DEPTH: usize = 256;
+/// Deepest nesting of values accepted (a scalar is 1 deep, an array of scalars 2, ...). A ROS
+/// master's answers nest a few levels (the param tree, the system state); an answer nested
+/// deeper is refused, not parsed into a stack overflow (which aborts the process, supervisor and
+/// node with it). `dxr` parses through `quick-xml`'s deserializer, whose own recursion limit
+/// (128 serde levels, about 42 values deep) refuses deeper answers too, but with an error that
+/// does not say why: this bound is below it, and a test keeps it so.
+pub const MAX_DEPTH: usize = 32;
 
-/// XML elements one level of nesting takes (`value`, `array`, `data` or `value`, `struct`, `member`).
-const ELEMENTS_PER_LEVEL: usize = 3;
+/// XML elements open at once at the deepest legitimate point of an answer: `methodResponse`,
+/// `params`, `param`, three per nesting level (`value`, `array`, `data` or `value`, `struct`,
+/// `member`), then the innermost `value` and its type; and a margin.
+const MAX_ELEMENTS: usize = 3 * MAX_DEPTH + 8;
 
-/// Refuses a document whose elements nest deeper than [`MAX_DEPTH`] levels of values (and a
-/// few around them), reading it once without recursion.
+/// Refuses a document whose values nest deeper than [`MAX_DEPTH`] (or whose elements nest deeper
+/// than any XML-RPC answer's), reading it once without recursion.
 fn shallow_enough(body: &str) -> Result<(), Error> {
     use quick_xml::events::Event as X;
-    let limit = ELEMENTS_PER_LEVEL * MAX_DEPTH + 8;
     let mut reader = quick_xml::Reader::from_str(body);
-    let mut depth = 0usize;
+    // Open elements, and open `<value>` elements among them.
+    let (mut elements, mut values) = (0usize, 0usize);
     loop {
         match reader.read_event() {
-            Ok(X::Start(_)) => {
-                depth += 1;
-                if depth > limit {
+            Ok(X::Start(e)) => {
+                elements += 1;
+                if e.name().as_ref() == "value" {
+                    values += 1;
+                }
+                if values > MAX_DEPTH || elements > MAX_ELEMENTS {
                     return Err(Error::Malformed(format!(
                         "values nested more than {MAX_DEPTH} deep (at byte {})",
                         reader.buffer_position()
                     )));
                 }
             }
-            Ok(X::End(_)) => depth = depth.saturating_sub(1),
+            Ok(X::End(e)) => {
+                elements = elements.saturating_sub(1);
+                if e.name().as_ref() == "value" {
+                    values = values.saturating_sub(1);
+                }
+            }
             Ok(X::Eof) => return Ok(()),
             Ok(_) => {}
             Err(e) => return Err(Error::Malformed(format!("{e} at byte {}", reader.error_position()))),
@@ -355,23 +371,53 @@ mod tests {
         }
     }
 
+    /// An answer whose one value is `depth` values deep: arrays (or structs) around an int.
+    fn nested(depth: usize, structs: bool) -> String {
+        let (open, close) = if structs {
+            ("<value><struct><member><name>a</name>", "</member></struct></value>")
+        } else {
+            ("<value><array><data>", "</data></array></value>")
+        };
+        format!(
+            "<methodResponse><params><param>{}<value><int>1</int></value>{}</param></params></methodResponse>",
+            open.repeat(depth - 1),
+            close.repeat(depth - 1)
+        )
+    }
+
     #[test]
     fn deep_nesting_is_refused_not_a_stack_overflow() {
-        // Found by fuzzing decode_response (a copy, in a scratch crate): an answer of 200 000
+        // Found by fuzzing the hand-written parser this crate replaced: an answer of 200 000
         // nested arrays (8.6 MB) overflowed the stack, which aborts the supervisor.
-        let nested = |depth: usize| {
-            format!(
-                "<methodResponse><params><param>{}<value><int>1</int></value>{}</param></params></methodResponse>",
-                "<value><array><data>".repeat(depth),
-                "</data></array></value>".repeat(depth)
-            )
-        };
-        let ok = decode_response(&nested(MAX_DEPTH - 1)).unwrap();
-        assert!(matches!(ok, Value::Array(_)));
-        let e = decode_response(&nested(200_000)).unwrap_err();
+        for structs in [false, true] {
+            // As deep as accepted: parsed, by dxr too (its own recursion limit is not lower).
+            let mut v = decode_response(&nested(MAX_DEPTH, structs)).unwrap();
+            for _ in 1..MAX_DEPTH {
+                v = match v {
+                    Value::Array(mut a) if a.len() == 1 => a.remove(0),
+                    Value::Struct(mut m) if m.len() == 1 => m.remove("a").unwrap(),
+                    other => panic!("{other:?}"),
+                };
+            }
+            assert_eq!(v, Value::Int(1));
+            for depth in [MAX_DEPTH + 1, MAX_DEPTH + 20, 200_000] {
+                let e = decode_response(&nested(depth, structs)).unwrap_err();
+                assert!(matches!(&e, Error::Malformed(m) if m.contains("nested")), "{depth}: {e}");
+            }
+        }
+        // Deep elements that are not values at all are refused before any parsing as well.
+        let bomb = format!("<methodResponse>{}{}</methodResponse>", "<x>".repeat(200_000), "</x>".repeat(200_000));
+        let e = decode_response(&bomb).unwrap_err();
         assert!(matches!(&e, Error::Malformed(m) if m.contains("nested")), "{e}");
-        let e = decode_response(&nested(MAX_DEPTH + 3)).unwrap_err();
-        assert!(matches!(&e, Error::Malformed(m) if m.contains("nested")), "{e}");
+    }
+
+    #[test]
+    fn a_deep_answer_from_a_peer_is_refused() {
+        // The hostile master of the regression, over HTTP: the call fails cleanly.
+        let (uri, h) = peer(Some(http("200 OK", &nested(200_000, false))));
+        let r = call(&uri, "getParam", &[], Duration::from_secs(5));
+        assert!(matches!(&r, Err(Error::Malformed(m)) if m.contains("nested")), "{r:?}");
+        h.join().unwrap();
     }
 
     #[test]
@@ -408,11 +454,13 @@ mod tests {
             match answer {
                 Some(a) => s.write_all(a.as_bytes()).unwrap(),
                 // A hung peer: holds the connection, says nothing, until the caller gives up.
-                None => while let Ok(n) = s.read(&mut buf) {
-                    if n == 0 {
-                        break;
+                None => {
+                    while let Ok(n) = s.read(&mut buf) {
+                        if n == 0 {
+                            break;
+                        }
                     }
-                },
+                }
             }
             String::from_utf8_lossy(&got).into_owned()
         });
