@@ -166,3 +166,36 @@ impl Worker {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::os::unix::process::ExitStatusExt;
+
+    use super::*;
+
+    /// A wait(2) status: exited with `code`, or killed by `signal`.
+    fn exited(code: i32) -> ExitStatus {
+        ExitStatus::from_raw(code << 8)
+    }
+
+    fn killed(signal: i32) -> ExitStatus {
+        ExitStatus::from_raw(signal)
+    }
+
+    #[test]
+    fn exit_codes_are_what_a_shell_reports() {
+        assert_eq!(exit_code(exited(0)), 0);
+        assert_eq!(exit_code(exited(101)), 101);
+        assert_eq!(exit_code(killed(9)), 137);
+        assert_eq!(exit_code(killed(sys::SIGINT)), 130);
+    }
+
+    #[test]
+    fn dying_of_the_forwarded_signal_is_a_clean_stop() {
+        assert_eq!(stopped_code(killed(sys::SIGINT)), 0);
+        assert_eq!(stopped_code(killed(sys::SIGTERM)), 0);
+        assert_eq!(stopped_code(killed(9)), 137, "a SIGKILL is not a clean stop");
+        assert_eq!(stopped_code(exited(0)), 0);
+        assert_eq!(stopped_code(exited(1)), 1);
+    }
+}
