@@ -2,6 +2,8 @@
 //! and the error of what was heard. Used by the tests, the `direction_table` example and the
 //! benchmark.
 
+use miro_rl_core::time::RosTime;
+
 use crate::config::HearingConfig;
 use crate::geometry::wrap_angle;
 use crate::hearing::{Event, Hearing, Input, Sound};
@@ -106,20 +108,21 @@ pub fn run(trial: &Trial, cfg: &HearingConfig, noise_rms: f64) -> Outcome {
     let mut synth = Synth::new(synth_cfg, trial.seed);
     let mut hearing = Hearing::new(cfg.clone());
     let mut events = Vec::new();
-    hearing.handle(Input::HeadYaw(trial.head_yaw), 0.0, &mut events);
+    hearing.handle(Input::HeadYaw(trial.head_yaw), RosTime::from_secs(0.0), &mut events);
     let sources = [source];
     while synth.time() < end {
         let block = synth.block(&sources, &pose);
-        hearing.handle(Input::Mics(&block), synth.now(), &mut events);
+        hearing.handle(Input::Mics(&block), RosTime::from_secs(synth.now()), &mut events);
     }
     let mut sound = None;
     let mut false_alarms = 0;
     // The sound's arrival at the ears is ~4.4 ms after it starts at 1.5 m.
     for e in events {
         if let Event::Sound(s) = e {
-            if sound.is_none() && (s.t - onset).abs() < 0.3 {
+            let t = s.t.secs();
+            if sound.is_none() && (t - onset).abs() < 0.3 {
                 sound = Some(s);
-            } else if (s.t - onset) < -0.05 || s.t > onset + (end - onset) {
+            } else if (t - onset) < -0.05 || t > onset + (end - onset) {
                 false_alarms += 1;
             }
         }

@@ -2,7 +2,8 @@
 
 use std::f64::consts::PI;
 
-use serde::Serialize;
+use miro_rl_core::time::{Clocked, RosTime};
+use serde::{Serialize, Serializer};
 use thiserror::Error;
 
 use crate::config::{HearingConfig, WhileMoving};
@@ -11,21 +12,11 @@ use crate::geometry::{
     direction, far_field_tdoa, wrap_angle, MicArray, BLOCK_LEN, BLOCK_SAMPLES, BLOCK_SECONDS, CENTRE, CHANNELS, LEFT,
     RIGHT, SAMPLE_RATE, TAIL,
 };
+pub use crate::motors::Motors;
 
-/// What the robot's own motors are doing (from its joint and wheel feedback or commands).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub struct Motors {
-    pub wheels_moving: bool,
-    pub joints_moving: bool,
-}
-
-impl Motors {
-    pub fn any(self) -> bool {
-        self.wheels_moving || self.joints_moving
-    }
-}
-
-/// What the hearing is told. `now` (seconds, any monotonic clock) comes with it.
+/// What the hearing is told. `now` comes with it, in ROS time: the hearing's clock is the one
+/// its sounds are stamped with (the node places the blocks in ROS time by their arrival, see
+/// [`crate::clock::BlockClock`]; a recording is heard on a timeline from 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Input<'a> {
     /// One `sensors/mics` message: 2000 samples, channel-major L, R, C, T, 500 each. `now` is
@@ -50,7 +41,12 @@ pub enum Refusal {
     #[error("channel {channel} is stuck at {value} while the others vary (a dead microphone?)")]
     DeadChannel { channel: usize, value: i16 },
     #[error("the time {now} is not after the previous block's {previous}")]
-    TimeNotIncreasing { now: f64, previous: f64 },
+    TimeNotIncreasing {
+        #[serde(serialize_with = "secs")]
+        now: RosTime,
+        #[serde(serialize_with = "secs")]
+        previous: RosTime,
+    },
     #[error("the time or head yaw {value} is not a finite number")]
     NotFinite { value: f64 },
 }
@@ -58,8 +54,9 @@ pub enum Refusal {
 /// A detected sound.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Sound {
-    /// Time of the onset (the caller's clock, seconds).
-    pub t: f64,
+    /// Time of the onset (the stamp of its `sound` message).
+    #[serde(serialize_with = "secs")]
+    pub t: RosTime,
     /// Direction in the body frame (rad): 0 straight ahead, positive to the robot's left, in
     /// (-pi, pi]. When front/back is not resolved this is the front candidate (relative to the head).
     pub azimuth: f64,
@@ -89,18 +86,26 @@ pub enum Event {
     Sound(Sound),
     /// Once per accepted block: mean |x| of each channel (L, R, C, T), fraction of full scale.
     Level {
-        t: f64,
+        /// The block's start.
+        #[serde(serialize_with = "secs")]
+        t: RosTime,
         mean_abs: [f64; CHANNELS],
     },
     Refused {
-        t: f64,
+        #[serde(serialize_with = "secs")]
+        t: RosTime,
         reason: Refusal,
     },
 }
 
+/// A time as its seconds, in serialised events.
+fn secs<S: Serializer>(t: &RosTime, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64(t.secs())
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Pending {
-    t: f64,
+    t: RosTime,
     /// Stream index of the onset sample.
     index: u64,
     background: f64,
@@ -126,19 +131,19 @@ pub struct Hearing {
     mics: MicArray,
     head_yaw: f64,
     moving: bool,
-    /// When the motors last stopped (or -inf).
-    stopped_at: f64,
+    /// When the motors last stopped (None: never ran).
+    stopped_at: Option<RosTime>,
     ring: [Vec<f32>; CHANNELS],
     /// Samples written since creation (the stream index of the next sample).
     total: u64,
     /// Stream index from which the ring holds contiguous audio.
     valid_from: u64,
-    last_now: Option<f64>,
+    last_now: Option<RosTime>,
     fast: f64,
     background: f64,
     /// Samples heard since the background was initialised.
     warm: u64,
-    last_onset: f64,
+    last_onset: Option<RosTime>,
     pending: Option<Pending>,
     gcc: Gcc,
     cross: CrossSpectrum,
@@ -165,7 +170,7 @@ impl Hearing {
             mics,
             head_yaw: 0.0,
             moving: false,
-            stopped_at: f64::NEG_INFINITY,
+            stopped_at: None,
             ring: std::array::from_fn(|_| vec![0.0; ring_len]),
             total: 0,
             valid_from: 0,
@@ -173,7 +178,7 @@ impl Hearing {
             fast: 0.0,
             background: 0.0,
             warm: 0,
-            last_onset: f64::NEG_INFINITY,
+            last_onset: None,
             pending: None,
             gcc,
             cross: CrossSpectrum::default(),
@@ -196,19 +201,19 @@ impl Hearing {
 
     /// Handles one input; events go to `out` (a Level per accepted block, a Sound once an
     /// onset's analysis window is complete, a Refused for input that cannot be used).
-    pub fn handle(&mut self, input: Input<'_>, now: f64, out: &mut Vec<Event>) {
+    pub fn handle(&mut self, input: Input<'_>, now: RosTime, out: &mut Vec<Event>) {
         if !now.is_finite() {
             // A block at no time is not heard, and breaks the stream like any refused block.
             if matches!(input, Input::Mics(_)) {
                 self.break_continuity();
             }
-            self.refuse(now, Refusal::NotFinite { value: now }, out);
+            self.refuse(now, Refusal::NotFinite { value: now.secs() }, out);
             return;
         }
         match input {
             Input::Motors(m) => {
                 if self.moving && !m.any() {
-                    self.stopped_at = now;
+                    self.stopped_at = Some(now);
                 }
                 self.moving = m.any();
             }
@@ -223,7 +228,7 @@ impl Hearing {
         }
     }
 
-    fn refuse(&mut self, now: f64, reason: Refusal, out: &mut Vec<Event>) {
+    fn refuse(&mut self, now: RosTime, reason: Refusal, out: &mut Vec<Event>) {
         self.stats.refused += 1;
         out.push(Event::Refused { t: now, reason });
     }
@@ -257,7 +262,7 @@ impl Hearing {
         Ok(())
     }
 
-    fn block(&mut self, samples: &[i16], now: f64, out: &mut Vec<Event>) {
+    fn block(&mut self, samples: &[i16], now: RosTime, out: &mut Vec<Event>) {
         if let Some(prev) = self.last_now {
             if now <= prev {
                 // Refused, and the stream broken: the audio round it is no longer known to be
@@ -307,7 +312,7 @@ impl Hearing {
         }
     }
 
-    fn detect_onsets(&mut self, samples: &[i16], t0: f64) {
+    fn detect_onsets(&mut self, samples: &[i16], t0: RosTime) {
         let a_fast = 1.0 - (-1.0 / (self.cfg.fast_time_constant * SAMPLE_RATE)).exp();
         let a_slow = 1.0 - (-1.0 / (self.cfg.background_time_constant * SAMPLE_RATE)).exp();
         let ratio = 10f64.powf(self.cfg.onset_threshold_db / 10.0);
@@ -331,12 +336,12 @@ impl Hearing {
                 continue;
             }
             let t = t0 + i as f64 / SAMPLE_RATE;
-            if t - self.last_onset < self.cfg.refractory || self.pending.is_some() {
+            if self.last_onset.is_some_and(|last| t - last < self.cfg.refractory) || self.pending.is_some() {
                 continue;
             }
-            self.last_onset = t;
+            self.last_onset = Some(t);
             self.stats.onsets += 1;
-            let during_motion = self.moving || t - self.stopped_at < self.cfg.motor_holdoff;
+            let during_motion = self.moving || self.stopped_at.is_some_and(|s| t - s < self.cfg.motor_holdoff);
             if during_motion && self.cfg.while_moving == WhileMoving::Ignore {
                 self.stats.ignored_moving += 1;
                 continue;
@@ -349,7 +354,7 @@ impl Hearing {
     fn analyse(&mut self, mut p: Pending, out: &mut Vec<Event>) {
         // The motors' start is reported late (odometry comes after the audio it goes with): an
         // onset whose window closes with the motors running, or after they ran, was them starting.
-        if !p.during_motion && (self.moving || self.stopped_at >= p.t) {
+        if !p.during_motion && (self.moving || self.stopped_at.is_some_and(|s| s >= p.t)) {
             if self.cfg.while_moving == WhileMoving::Ignore {
                 self.stats.ignored_moving += 1;
                 return;
