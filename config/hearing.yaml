@@ -1,7 +1,6 @@
-# hearing node private params (~...). Every key is optional; these are the defaults.
+# hearing node private params (~..., miro_rl_nodes::iface::hearing::Params). Every key is optional;
+# these are the defaults.
 level_rate: 10.0          # Hz: audio_level messages (each the mean over the blocks since the last)
-while_moving: ignore      # ignore (as MiRo's demo does) or flag sounds heard while the motors run
-                          # (hearing.while_moving; read here: rosparam cannot carry the enum inside the section)
 max_jitter: 0.1           # s: a mics block arriving further than this from 25 ms after the last breaks the stream
 motors:                   # above these the robot's own motors count as running (motor noise)
   wheel_speed: 0.01       # m/s, |sensors/odom twist.linear.x|
@@ -13,4 +12,5 @@ hearing:                  # miro_hearing::HearingConfig
   refractory: 0.5         # s: no second onset within this
   window: 2048            # samples per channel analysed round an onset (about 0.1 s)
   min_confidence: 0.05    # events below this confidence are not reported
+  while_moving: ignore    # ignore (as MiRo's demo does) or flag sounds heard while the motors run
   motor_holdoff: 0.3      # s after the motors stop that still counts as moving

@@ -1,4 +1,4 @@
-# mock_miro private params (~...).
+# mock_miro private params (~..., miro_rl_nodes::iface::mock_miro::Params; dock: config/dock.yaml). These are the defaults.
 rate: 50.0                # Hz: sensor topics, as MiRo-E publishes them
 person_rate: 5.0          # Hz: `person` messages while someone is in view
 seed: 0

@@ -242,25 +242,3 @@ proptest! {
         }
     }
 }
-
-#[test]
-fn a_mock_world_with_nan_sensors_is_refused_regression() {
-    // Found by miro_rl_store's hostile_configs (mock_world): the world's `sensors` section
-    // checked five of its fields; a NaN cliff sensor position, joint rate, bearing or range noise
-    // or face height was accepted, and made every cliff reading, joint or percept of the mock NaN.
-    use miro_e::room::RoomConfig;
-    use miro_rl_core::config::from_yaml;
-    for (key, text) in [
-        ("world.sensors.cliff_sensors[0][0]", "sensors: {cliff_sensors: [[.nan, 0.035], [0.11, -0.035]]}"),
-        ("world.sensors.cliff_sensors[1][1]", "sensors: {cliff_sensors: [[0.11, 0.035], [0.11, 7.0]]}"),
-        ("world.sensors.joint_rate", "sensors: {joint_rate: .nan}"),
-        ("world.sensors.joint_rate", "sensors: {joint_rate: 0}"),
-        ("world.sensors.bearing_noise", "sensors: {bearing_noise: .inf}"),
-        ("world.sensors.range_noise", "sensors: {range_noise: -1}"),
-        ("world.sensors.face_height", "sensors: {face_height: .nan}"),
-    ] {
-        let e = from_yaml::<RoomConfig>(text, "world").unwrap_err();
-        assert_eq!(e.key, key, "{text}: {e}");
-    }
-    assert!(from_yaml::<RoomConfig>("sensors: {joint_rate: 3.0, face_height: 0.8}", "world").is_ok());
-}

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 
 use miro_hearing::synth::level_for_snr;
 use miro_hearing::{Event, Hearing, HearingConfig, Input, MicArray, Refine, RobotPose, Source, Synth, SynthConfig};
+use miro_rl_core::time::RosTime;
 
 const BLOCKS_PER_SECOND: f64 = 40.0;
 
@@ -69,7 +70,7 @@ fn run(cfg: &HearingConfig, data: &[[i16; 2000]], label: &str) {
     for (k, b) in data.iter().enumerate() {
         events.clear();
         let t = Instant::now();
-        h.handle(Input::Mics(black_box(b)), (k + 1) as f64 / BLOCKS_PER_SECOND, &mut events);
+        h.handle(Input::Mics(black_box(b)), RosTime::from_secs((k + 1) as f64 / BLOCKS_PER_SECOND), &mut events);
         let dt = t.elapsed();
         if events.iter().any(|e| matches!(e, Event::Sound(_))) {
             event.0.push(dt);

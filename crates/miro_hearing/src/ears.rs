@@ -169,3 +169,117 @@ impl Ears {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::BLOCK_LEN;
+    use crate::synth::{level_for_snr, RobotPose, Source, Synth, SynthConfig};
+    use crate::MicArray;
+
+    fn t(secs: f64) -> RosTime {
+        RosTime::from_secs(secs)
+    }
+
+    fn ears(level_rate: f64) -> Ears {
+        Ears::new(HearingConfig::default(), MotorThresholds::default(), 0.1, level_rate)
+    }
+
+    fn levels(out: &[Heard]) -> Vec<&LevelReport> {
+        out.iter().filter_map(|h| if let Heard::Level(l) = h { Some(l) } else { None }).collect()
+    }
+
+    #[test]
+    fn levels_are_the_mean_over_level_every_blocks() {
+        let mut e = ears(10.0);
+        assert_eq!(e.level_every(), 4);
+        assert!((e.level_hz() - 10.0).abs() < 1e-9);
+        assert_eq!(ears(40.0).level_every(), 1);
+        assert_eq!(ears(0.5).level_every(), 80);
+        let mut out = Vec::new();
+        // Four blocks of constant |x| 1000, 2000, 3000, 4000 on every channel: one report, mean 2500.
+        for (k, v) in [1000i16, 2000, 3000, 4000].iter().enumerate() {
+            let block: Vec<i16> = (0..BLOCK_LEN).map(|i| if i % 2 == 0 { *v } else { -*v }).collect();
+            e.handle(EarInput::Mics(&block), t(100.0 + 0.025 * k as f64), &mut out);
+            assert_eq!(levels(&out).len(), usize::from(k == 3), "after block {k}");
+        }
+        let l = levels(&out)[0];
+        assert!(l.mean_abs.iter().all(|m| (m - 2500.0 / 32768.0).abs() < 1e-9), "{:?}", l.mean_abs);
+        assert!((l.t.secs() - 100.075).abs() < 1e-9, "stamped with the last block's end: {}", l.t);
+        assert_eq!(l.stats.blocks, 4);
+        assert!(!l.motors);
+    }
+
+    #[test]
+    fn blocks_are_placed_on_the_block_clock() {
+        let mut e = ears(40.0);
+        let mut out = Vec::new();
+        let quiet = vec![0i16; BLOCK_LEN];
+        // Jittered arrivals, then two at once: the levels' stamps are 25 ms apart.
+        for a in [5.0, 5.031, 5.047, 5.047] {
+            e.handle(EarInput::Mics(&quiet), t(a), &mut out);
+        }
+        let stamps: Vec<f64> = levels(&out).iter().map(|l| l.t.secs()).collect();
+        assert_eq!(stamps.len(), 4);
+        for (k, s) in stamps.iter().enumerate() {
+            assert!((s - (5.0 + 0.025 * k as f64)).abs() < 1e-9, "{stamps:?}");
+        }
+    }
+
+    #[test]
+    fn motor_feedback_reaches_the_hearing_and_the_levels() {
+        let mut e = ears(40.0);
+        let mut out = Vec::new();
+        let quiet = vec![0i16; BLOCK_LEN];
+        e.handle(EarInput::Odometry { linear: 0.2, angular: 0.0 }, t(1.0), &mut out);
+        e.handle(EarInput::Mics(&quiet), t(1.0), &mut out);
+        assert!(levels(&out).last().unwrap().motors);
+        e.handle(EarInput::Odometry { linear: 0.0, angular: 0.0 }, t(1.01), &mut out);
+        e.handle(EarInput::Joints(&[0.0, 0.1, 0.3, 0.2]), t(1.02), &mut out);
+        assert_eq!(e.motors.head_yaw(), Some(0.3));
+        e.handle(EarInput::Mics(&quiet), t(1.025), &mut out);
+        assert!(!levels(&out).last().unwrap().motors);
+        // The head turning: 0.1 rad in 20 ms.
+        e.handle(EarInput::Joints(&[0.0, 0.1, 0.4, 0.2]), t(1.04), &mut out);
+        e.handle(EarInput::Mics(&quiet), t(1.05), &mut out);
+        assert!(levels(&out).last().unwrap().motors);
+        assert!(out.iter().all(|h| !matches!(h, Heard::Refused(_))), "{out:?}");
+    }
+
+    #[test]
+    fn bad_input_is_refused_with_its_reason() {
+        let mut e = ears(10.0);
+        let mut out = Vec::new();
+        e.handle(EarInput::Mics(&[0i16; 10]), t(1.0), &mut out);
+        e.handle(EarInput::Odometry { linear: f64::NAN, angular: 0.0 }, t(1.0), &mut out);
+        e.handle(EarInput::Joints(&[0.0; 2]), t(1.0), &mut out);
+        let r: Vec<String> =
+            out.iter().filter_map(|h| if let Heard::Refused(r) = h { Some(r.to_string()) } else { None }).collect();
+        assert_eq!(r.len(), 3, "{r:?}");
+        assert!(r[0].starts_with("mics input: ") && r[0].contains("10"), "{}", r[0]);
+        assert!(r[1].contains("odometry") && r[2].contains("kinematic_joints"), "{r:?}");
+        assert_eq!(e.stats().refused, 1, "the hearing counts the refused block");
+    }
+
+    #[test]
+    fn a_clap_is_a_sound_stamped_with_its_onset_in_ros_time() {
+        let noise = 60.0;
+        let mut synth = Synth::new(SynthConfig { noise_rms: noise, ..SynthConfig::default() }, 3);
+        let pose = RobotPose::default();
+        let h = MicArray::miro_e().ear_height();
+        let clap = Source::noise_burst(pose.point_at(0.5, 1.5, h), 1.0, 0.15, level_for_snr(20.0, noise, 1.5), 11);
+        let mut e = ears(10.0);
+        let mut out = Vec::new();
+        let start = 1_700_000_000.0;
+        while synth.time() < 2.0 {
+            let b = synth.block(std::slice::from_ref(&clap), &pose);
+            e.handle(EarInput::Mics(&b), t(start + synth.now()), &mut out);
+        }
+        let sounds: Vec<&Sound> =
+            out.iter().filter_map(|h| if let Heard::Sound(s) = h { Some(s) } else { None }).collect();
+        assert_eq!(sounds.len(), 1, "{sounds:?}");
+        let onset = sounds[0].t - t(start);
+        assert!(onset > 1.0 && onset < 1.03, "onset at {onset} s for a clap at 1.0 s");
+        assert!((sounds[0].azimuth - 0.5).abs() < 0.2, "{:?}", sounds[0]);
+    }
+}

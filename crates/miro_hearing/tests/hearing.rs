@@ -6,6 +6,7 @@ use miro_hearing::{
     Event, Hearing, HearingConfig, Input, Motors, Refusal, RobotPose, Sound, Source, Synth, SynthConfig, WhileMoving,
     BLOCK_LEN, BLOCK_SAMPLES,
 };
+use miro_rl_core::time::RosTime;
 use rand::{Rng, SeedableRng};
 
 const NOISE: f64 = 100.0;
@@ -34,7 +35,7 @@ fn listen(
     while synth.time() < end - 1e-9 {
         before(synth.time(), hearing, &mut events);
         let b = synth.block(sources, &pose);
-        hearing.handle(Input::Mics(&b), synth.now(), &mut events);
+        hearing.handle(Input::Mics(&b), RosTime::from_secs(synth.now()), &mut events);
     }
     events
 }
@@ -61,7 +62,7 @@ fn one_clap_is_one_event_and_two_claps_are_two() {
     // The onset time is when the sound reaches the ears (4.4 ms after it starts 1.5 m away),
     // found by the 10 ms envelope within a few ms.
     for (s, t) in s.iter().zip([0.5, 1.3]) {
-        assert!(s.t > t && s.t - t < 0.02, "onset {} for {t}", s.t);
+        assert!(s.t.secs() > t && s.t.secs() - t < 0.02, "onset {} for {t}", s.t);
         assert!(s.confidence > 0.5 && s.confidence <= 1.0, "{s:?}");
         assert!(s.snr_db > 15.0, "{s:?}");
         assert_eq!(s.elevation, None);
@@ -101,9 +102,9 @@ fn a_louder_background_is_learned_and_then_quiet() {
     let mut events = Vec::new();
     for k in 0..400 {
         let b = s2.block(&[], &RobotPose::default());
-        h.handle(Input::Mics(&b), 5.025 + k as f64 * 0.025, &mut events);
+        h.handle(Input::Mics(&b), RosTime::from_secs(5.025 + k as f64 * 0.025), &mut events);
     }
-    let late: Vec<_> = sounds(&events).into_iter().filter(|s| s.t > 10.0).collect();
+    let late: Vec<_> = sounds(&events).into_iter().filter(|s| s.t.secs() > 10.0).collect();
     assert!(late.is_empty(), "{late:?}");
     assert!(h.stats().onsets <= 6, "{:?}", h.stats());
 }
@@ -118,10 +119,10 @@ fn levels_are_the_mean_absolute_sample_per_channel() {
         }
     }
     let mut ev = Vec::new();
-    h.handle(Input::Mics(&block), 0.025, &mut ev);
+    h.handle(Input::Mics(&block), RosTime::from_secs(0.025), &mut ev);
     match &ev[..] {
         [Event::Level { t, mean_abs }] => {
-            assert!(t.abs() < 1e-12);
+            assert!(t.secs().abs() < 1e-12);
             for (c, want) in [1000.0, 2000.0, 3000.0, 4000.0].iter().enumerate() {
                 assert!((mean_abs[c] - want / 32768.0).abs() < 1e-9, "{mean_abs:?}");
             }
@@ -134,15 +135,15 @@ fn levels_are_the_mean_absolute_sample_per_channel() {
 fn bad_blocks_are_refused_and_never_panic() {
     let mut h = Hearing::new(HearingConfig::default());
     let mut ev = Vec::new();
-    h.handle(Input::Mics(&[0i16; 1999]), 0.025, &mut ev);
-    h.handle(Input::Mics(&[]), 0.05, &mut ev);
-    h.handle(Input::Mics(&[0i16; 4000]), 0.075, &mut ev);
+    h.handle(Input::Mics(&[0i16; 1999]), RosTime::from_secs(0.025), &mut ev);
+    h.handle(Input::Mics(&[]), RosTime::from_secs(0.05), &mut ev);
+    h.handle(Input::Mics(&[0i16; 4000]), RosTime::from_secs(0.075), &mut ev);
     let mut sat = [10i16; BLOCK_LEN];
     for x in sat[500..1000].iter_mut().step_by(2) {
         *x = i16::MAX;
     }
     sat[0] = 11;
-    h.handle(Input::Mics(&sat), 0.1, &mut ev);
+    h.handle(Input::Mics(&sat), RosTime::from_secs(0.1), &mut ev);
     let mut dead = [0i16; BLOCK_LEN];
     for (i, x) in dead.iter_mut().enumerate().take(1500) {
         *x = (i % 7) as i16 * 100 - 300;
@@ -150,11 +151,11 @@ fn bad_blocks_are_refused_and_never_panic() {
     for x in dead[1500..].iter_mut() {
         *x = 5;
     }
-    h.handle(Input::Mics(&dead), 0.125, &mut ev);
-    h.handle(Input::Mics(&[0i16; BLOCK_LEN]), 0.15, &mut ev);
-    h.handle(Input::Mics(&[0i16; BLOCK_LEN]), 0.15, &mut ev);
-    h.handle(Input::Mics(&[0i16; BLOCK_LEN]), f64::NAN, &mut ev);
-    h.handle(Input::HeadYaw(f64::INFINITY), 0.2, &mut ev);
+    h.handle(Input::Mics(&dead), RosTime::from_secs(0.125), &mut ev);
+    h.handle(Input::Mics(&[0i16; BLOCK_LEN]), RosTime::from_secs(0.15), &mut ev);
+    h.handle(Input::Mics(&[0i16; BLOCK_LEN]), RosTime::from_secs(0.15), &mut ev);
+    h.handle(Input::Mics(&[0i16; BLOCK_LEN]), RosTime::from_secs(f64::NAN), &mut ev);
+    h.handle(Input::HeadYaw(f64::INFINITY), RosTime::from_secs(0.2), &mut ev);
     let r = refusals(&ev);
     assert_eq!(r.len(), 8, "{r:?}");
     assert_eq!(r[0], Refusal::WrongLength { got: 1999 });
@@ -179,9 +180,13 @@ fn random_garbage_never_panics_and_never_makes_sounds_from_refused_blocks() {
         let len = if rng.gen_bool(0.5) { BLOCK_LEN } else { rng.gen_range(0..5000) };
         let block: Vec<i16> = (0..len).map(|_| rng.gen()).collect();
         now += if rng.gen_bool(0.9) { 0.025 } else { rng.gen_range(-0.1..0.3) };
-        h.handle(Input::Mics(&block), now, &mut ev);
+        h.handle(Input::Mics(&block), RosTime::from_secs(now), &mut ev);
         if rng.gen_bool(0.05) {
-            h.handle(Input::Motors(Motors { wheels_moving: rng.gen(), joints_moving: rng.gen() }), now, &mut ev);
+            h.handle(
+                Input::Motors(Motors { wheels_moving: rng.gen(), joints_moving: rng.gen() }),
+                RosTime::from_secs(now),
+                &mut ev,
+            );
         }
     }
     for e in &ev {
@@ -199,16 +204,16 @@ fn sounds_while_the_motors_run_are_ignored_or_flagged() {
     // well past the 0.3 s hold-off, is heard.
     let motors = |t: f64, h: &mut Hearing, ev: &mut Vec<Event>| {
         if (t - 0.3).abs() < 1e-9 {
-            h.handle(Input::Motors(Motors { wheels_moving: true, joints_moving: false }), t, ev);
+            h.handle(Input::Motors(Motors { wheels_moving: true, joints_moving: false }), RosTime::from_secs(t), ev);
         }
         if (t - 1.6).abs() < 1e-9 {
-            h.handle(Input::Motors(Motors::default()), t, ev);
+            h.handle(Input::Motors(Motors::default()), RosTime::from_secs(t), ev);
         }
     };
     let mut h = Hearing::new(HearingConfig::default());
     let s = sounds(&listen(&mut h, &mut synth(7), &srcs, 3.0, motors));
     assert_eq!(s.len(), 1, "{s:?}");
-    assert!(s[0].t > 2.5 && !s[0].during_motion);
+    assert!(s[0].t.secs() > 2.5 && !s[0].during_motion);
     assert_eq!(h.stats().ignored_moving, 2);
 
     let cfg = HearingConfig { while_moving: WhileMoving::Flag, ..HearingConfig::default() };
@@ -222,10 +227,10 @@ fn a_clap_just_after_the_motors_stop_is_still_motion() {
     let srcs = [burst(20.0, 0.8, 20.0, 1)];
     let motors = |t: f64, h: &mut Hearing, ev: &mut Vec<Event>| {
         if t == 0.0 {
-            h.handle(Input::Motors(Motors { wheels_moving: false, joints_moving: true }), t, ev);
+            h.handle(Input::Motors(Motors { wheels_moving: false, joints_moving: true }), RosTime::from_secs(t), ev);
         }
         if (t - 0.6).abs() < 1e-9 {
-            h.handle(Input::Motors(Motors::default()), t, ev);
+            h.handle(Input::Motors(Motors::default()), RosTime::from_secs(t), ev);
         }
     };
     let mut h = Hearing::new(HearingConfig::default());
@@ -250,7 +255,7 @@ fn a_gap_in_the_stream_drops_the_onset_in_progress() {
             shift = 0.025;
             continue;
         }
-        h.handle(Input::Mics(&b), s.now() + shift, &mut ev);
+        h.handle(Input::Mics(&b), RosTime::from_secs(s.now() + shift), &mut ev);
     }
     assert!(sounds(&ev).is_empty(), "{:?}", sounds(&ev));
     assert!(refusals(&ev).is_empty());

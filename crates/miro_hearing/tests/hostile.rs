@@ -17,6 +17,7 @@ use miro_hearing::{
     Event, Hearing, HearingConfig, Input, Motors, RobotPose, Source, Synth, SynthConfig, BLOCK_LEN, BLOCK_SAMPLES,
     BLOCK_SECONDS,
 };
+use miro_rl_core::time::{Clocked, RosTime};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 
@@ -117,7 +118,7 @@ impl Feed {
         let bg = self.hearing.background();
         let blocks = self.hearing.stats().blocks;
         let is_block = matches!(input, Input::Mics(_));
-        self.hearing.handle(input, now, &mut self.events);
+        self.hearing.handle(input, RosTime::from_secs(now), &mut self.events);
         let new = &self.events[start..];
         let refused = new.iter().filter(|e| matches!(e, Event::Refused { .. })).count();
         let levels = new.iter().filter(|e| matches!(e, Event::Level { .. })).count();
@@ -151,7 +152,8 @@ impl Feed {
                     prop_assert!(s.azimuth.abs() <= pi && s.azimuth_head.abs() <= pi, "{:?}", s);
                     prop_assert!(s.elevation.is_none());
                     // The onset's block, and no refused block between it and now.
-                    let onset = self.accepted.iter().rev().find(|(t0, t1, _)| (*t0 - 1e-9..*t1 + 1e-9).contains(&s.t));
+                    let onset =
+                        self.accepted.iter().rev().find(|(t0, t1, _)| (*t0 - 1e-9..*t1 + 1e-9).contains(&s.t.secs()));
                     let Some(&(_, _, from)) = onset else {
                         return Err(TestCaseError::fail(format!("a sound at {} in no block heard: {s:?}", s.t)));
                     };
@@ -291,16 +293,16 @@ fn a_block_out_of_time_drops_the_onset_in_progress_regression() {
         let mut ev = Vec::new();
         let mut prev = 0.0;
         for (now, block) in rec.iter() {
-            h.handle(Input::Mics(block), *now, &mut ev);
+            h.handle(Input::Mics(block), RosTime::from_secs(*now), &mut ev);
             // Just after the first clap's onset (0.3 s), one block comes out of time.
             if (now - 0.325).abs() < 1e-9 {
                 let t = bad_time.map_or(f64::NAN, |dt| prev + dt);
-                h.handle(Input::Mics(block), t, &mut ev);
+                h.handle(Input::Mics(block), RosTime::from_secs(t), &mut ev);
             }
             prev = *now;
         }
         let sounds: Vec<f64> =
-            ev.iter().filter_map(|e| if let Event::Sound(s) = e { Some(s.t) } else { None }).collect();
+            ev.iter().filter_map(|e| if let Event::Sound(s) = e { Some(s.t.secs()) } else { None }).collect();
         assert_eq!(sounds.len(), 2, "{bad_time:?}: {sounds:?}");
         assert!(sounds.iter().all(|t| *t > 0.5), "{bad_time:?}: the first clap was still heard: {sounds:?}");
     }

@@ -7,15 +7,12 @@
 use miro_hearing::config::HearingFile;
 use miro_hearing::synth::level_for_snr;
 use miro_hearing::{
-    Event, Hearing, Input, Motion, Motors, RobotPose, Sound, Source, Synth, SynthConfig, BLOCK_SECONDS,
+    Event, Hearing, Input, Motion, MotorThresholds, Motors, RobotPose, Sound, Source, Synth, SynthConfig, BLOCK_SECONDS,
 };
+use miro_rl_core::time::RosTime;
 
 /// The mock's background noise (config/mock.yaml world.noise_rms).
 const NOISE: f64 = 60.0;
-/// The hearing node's thresholds (config/hearing.yaml `motors:`).
-const WHEEL_SPEED: f64 = 0.01;
-const TURN_SPEED: f64 = 0.05;
-const JOINT_SPEED: f64 = 0.1;
 
 /// config/hearing.yaml's `hearing:` section (the file also holds the node's own keys).
 fn node_config() -> HearingFile {
@@ -35,11 +32,10 @@ fn node_config() -> HearingFile {
     miro_rl_core::config::from_yaml(&section, "config/hearing.yaml").expect("config/hearing.yaml's hearing section")
 }
 
+/// The hearing node's rule (its `~motors` thresholds, config/hearing.yaml `motors:`, the defaults).
 fn motors_of(m: &Motion) -> Motors {
-    Motors {
-        wheels_moving: m.linear.abs() > WHEEL_SPEED || m.angular.abs() > TURN_SPEED,
-        joints_moving: m.joints.abs() > JOINT_SPEED,
-    }
+    let th = MotorThresholds::default();
+    Motors { wheels_moving: th.wheels_moving(m.linear, m.angular), joints_moving: th.joints_moving(m.joints) }
 }
 
 struct Run {
@@ -71,14 +67,14 @@ fn run(
             let m = motors_of(&motion((t - lag).max(0.0)));
             if m != told {
                 told = m;
-                hearing.handle(Input::Motors(m), t, &mut events);
+                hearing.handle(Input::Motors(m), RosTime::from_secs(t), &mut events);
             }
         }
         let pose = RobotPose { head_yaw: yaw(t), ..RobotPose::default() };
-        hearing.handle(Input::HeadYaw(pose.head_yaw), t, &mut events);
+        hearing.handle(Input::HeadYaw(pose.head_yaw), RosTime::from_secs(t), &mut events);
         let block = synth.block(sources, &pose);
         peak_motor = peak_motor.max(synth.motor_level());
-        hearing.handle(Input::Mics(&block), synth.now(), &mut events);
+        hearing.handle(Input::Mics(&block), RosTime::from_secs(synth.now()), &mut events);
     }
     let sounds = events.iter().filter_map(|e| if let Event::Sound(s) = e { Some(s.clone()) } else { None }).collect();
     Run { sounds, peak_motor }
@@ -127,7 +123,7 @@ fn a_clap_during_quiet_motion_is_heard() {
     let with_clap = run(5.0, quiet, Some(0.02), std::slice::from_ref(&clap), yaw, 5);
     assert_eq!(with_clap.sounds.len(), 1, "{:?}", with_clap.sounds);
     let s = &with_clap.sounds[0];
-    assert!((s.t - clap_at).abs() < 0.05, "onset at {} for a clap at {clap_at}", s.t);
+    assert!((s.t.secs() - clap_at).abs() < 0.05, "onset at {} for a clap at {clap_at}", s.t);
     assert!((s.azimuth.to_degrees() - 40.0).abs() < 10.0, "azimuth {} deg", s.azimuth.to_degrees());
     assert!(!s.during_motion);
 }

@@ -314,7 +314,7 @@ fn persona() -> miro_rl_core::persona::Persona {
     serde_yaml::from_str(include_str!("../../../config/persona_alice.yaml")).unwrap()
 }
 
-fn room() -> miro_e::room::RoomConfig {
+fn room() -> miro_mock::room::RoomConfig {
     serde_yaml::from_str(
         "edges: [{x: 0.6, y: 0, nx: 1, ny: 0}]\n\
          walls: [{x0: -1, y0: 1, x1: 1, y1: 1}]\n\
@@ -337,12 +337,12 @@ hostile! {
     online_energy: miro_rl_core::energy::OnlineConfig = Default::default();
     persona_file: miro_rl_core::persona::Persona = persona();
     touch: miro_e::touch::TouchConfig = Default::default();
-    battery: miro_e::world::BatteryModel = Default::default();
-    users: miro_e::world::UserSchedule = Default::default();
+    battery: miro_mock::world::BatteryModel = Default::default();
+    users: miro_mock::world::UserSchedule = Default::default();
     dock: miro_e::behaviour::DockConfig = Default::default();
     safety: miro_e::safety::SafetyConfig = Default::default();
     controller: miro_e::controller::ControllerConfig = Default::default();
-    mock_world: miro_e::room::RoomConfig = room();
+    mock_world: miro_mock::room::RoomConfig = room();
     hearing_file: miro_hearing::HearingFile = Default::default();
     vision: miro_vision::pipeline::VisionConfig = Default::default();
     vision_ball_file: miro_vision::ball::BallFile = Default::default();

@@ -113,7 +113,13 @@ impl MotorVoice {
     }
 
     /// Adds a block of the motors' noise to `out`, heard at microphones `mics` (body frame).
-    pub(super) fn add(&mut self, cfg: &MotorNoise, mics: [Vec3; CHANNELS], speed_of_sound: f64, out: &mut [f64; BLOCK_LEN]) {
+    pub(super) fn add(
+        &mut self,
+        cfg: &MotorNoise,
+        mics: [Vec3; CHANNELS],
+        speed_of_sound: f64,
+        out: &mut [f64; BLOCK_LEN],
+    ) {
         let m = self;
         let target = cfg.level(&m.motion);
         if target == 0.0 && m.level < 1e-3 {

@@ -10,6 +10,8 @@ use std::fmt::Write as _;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
+use miro_rl_core::time::RosTime;
+
 use clap::Subcommand;
 use miro_hearing::synth::level_for_snr;
 use miro_hearing::{
@@ -189,17 +191,17 @@ fn locate(path: &Path, config: Option<&Path>, json: bool, io: &mut Io<'_>) -> Re
     let mut found = Vec::new();
     for (k, b) in blocks.iter().chain(std::iter::repeat(&silence).take(tail)).enumerate() {
         events.clear();
-        hearing.handle(Input::Mics(b), (k + 1) as f64 * miro_hearing::BLOCK_SECONDS, &mut events);
+        hearing.handle(Input::Mics(b), RosTime::from_secs((k + 1) as f64 * miro_hearing::BLOCK_SECONDS), &mut events);
         for e in &events {
             match e {
                 Event::Sound(s) => found.push(LocatedEvent {
-                    t: s.t,
+                    t: s.t.secs(),
                     azimuth_deg: s.azimuth.to_degrees(),
                     level: s.level,
                     confidence: s.confidence,
                     front_back_resolved: s.front_back_resolved,
                 }),
-                Event::Refused { t, reason } => io.warn(&format!("block at {t:.3} s refused: {reason}")),
+                Event::Refused { t, reason } => io.warn(&format!("block at {:.3} s refused: {reason}", t.secs())),
                 Event::Level { .. } => {}
             }
         }

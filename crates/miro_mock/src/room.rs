@@ -1,6 +1,6 @@
 //! The mock robot's surroundings, without ROS: a floor with edges (a table top), walls and
 //! obstacles, a ball, and sound sources, from config (the mock's `world:` section). The cliff
-//! and sonar readings and the ball percept come from [`crate::sim`]'s geometry (the same code
+//! and sonar readings and the ball percept come from [`miro_e::sim`]'s geometry (the same code
 //! the behaviour tests close their loop through); this adds what the mock needs on top: falling
 //! off an edge, the closest approaches a test checks, and when each sound source sounds.
 //!
@@ -10,9 +10,9 @@ use miro_rl_core::config::{check_finite, check_range, join, ConfigError, Validat
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::behaviour::Pose;
-use crate::percept::{BallPercept, CliffReading, SonarReading};
-use crate::sim::{Edge, Mover, Obstacle, Sim, SimConfig, Wall};
+use miro_e::behaviour::Pose;
+use miro_e::percept::{BallPercept, CliffReading, SonarReading};
+use miro_e::sim::{Edge, Mover, Obstacle, Sim, SimConfig, Wall};
 
 /// What a sound source plays. Read from a plain string (`noise`, `voice`), so that rosrust's
 /// params (which cannot carry an enum) can hold it too.
@@ -136,6 +136,32 @@ impl Default for RoomConfig {
     }
 }
 
+impl RoomConfig {
+    /// The mock node's default world (its `~world`, config/mock.yaml): an open floor, the ball
+    /// at (0.9, 0.3), a clap every 5 s from front left and a voice every 9 s from behind right.
+    pub fn demo() -> Self {
+        let source = |x, y, z, kind, first, every, duration, level| SoundSource {
+            x,
+            y,
+            z,
+            kind,
+            first,
+            every,
+            duration,
+            level,
+            f0: default_f0(),
+        };
+        RoomConfig {
+            ball: Some(Mover::at(0.9, 0.3)),
+            sounds: vec![
+                source(1.0, 1.2, 0.4, SoundKind::Noise, 3.0, 5.0, 0.2, 2500.0),
+                source(-0.5, -1.0, 1.2, SoundKind::Voice, 5.5, 9.0, 0.6, 1500.0),
+            ],
+            ..RoomConfig::default()
+        }
+    }
+}
+
 impl Validate for RoomConfig {
     fn validate(&self, p: &str) -> Result<(), ConfigError> {
         for (i, e) in self.edges.iter().enumerate() {
@@ -221,7 +247,7 @@ impl Room {
             clearance: f64::INFINITY,
             down: false,
         };
-        room.update(pose, crate::limits::JOINT_DEFAULT, 0.0);
+        room.update(pose, miro_e::limits::JOINT_DEFAULT, 0.0);
         room
     }
 
@@ -311,19 +337,19 @@ sounds:
         let b = room.ball_percept(0.0, &mut Xoshiro256PlusPlus::seed_from_u64(1)).unwrap();
         assert!((b.range_m.unwrap() - 0.7).abs() < 1e-9);
         // Facing the wall at 0.6 m: the sonar (0.1 m ahead) reads 0.5.
-        room.update(Pose { x: 0.0, y: 0.0, theta: std::f64::consts::FRAC_PI_2 }, crate::limits::JOINT_DEFAULT, 0.02);
+        room.update(Pose { x: 0.0, y: 0.0, theta: std::f64::consts::FRAC_PI_2 }, miro_e::limits::JOINT_DEFAULT, 0.02);
         assert!((room.sonar(0.0).range - 0.5).abs() < 1e-4);
         assert!((room.clearance - 0.6).abs() < 1e-9);
         // Cliff sensors over the edge, centre still on: no fall.
-        assert!(!room.update(Pose { x: 0.92, y: 0.0, theta: 0.0 }, crate::limits::JOINT_DEFAULT, 0.02));
+        assert!(!room.update(Pose { x: 0.92, y: 0.0, theta: 0.0 }, miro_e::limits::JOINT_DEFAULT, 0.02));
         assert_eq!(room.cliff(0.0).left, 0.0);
         assert!(room.sensor_margin < 0.0 && (room.edge_margin - 0.08).abs() < 1e-9);
         // Centre over: it falls, once, and stays down until put back.
-        assert!(room.update(Pose { x: 1.01, y: 0.0, theta: 0.0 }, crate::limits::JOINT_DEFAULT, 0.02));
-        assert!(!room.update(Pose { x: 1.02, y: 0.0, theta: 0.0 }, crate::limits::JOINT_DEFAULT, 0.02));
+        assert!(room.update(Pose { x: 1.01, y: 0.0, theta: 0.0 }, miro_e::limits::JOINT_DEFAULT, 0.02));
+        assert!(!room.update(Pose { x: 1.02, y: 0.0, theta: 0.0 }, miro_e::limits::JOINT_DEFAULT, 0.02));
         assert!(room.fell && room.is_down() && room.falls == 1);
         room.reset_margins();
-        room.update(Pose::default(), crate::limits::JOINT_DEFAULT, 0.02);
+        room.update(Pose::default(), miro_e::limits::JOINT_DEFAULT, 0.02);
         assert!(!room.is_down() && room.fell && (room.edge_margin - 1.0).abs() < 1e-9);
     }
 
@@ -349,5 +375,26 @@ sounds:
         assert!(serde_yaml::from_str::<RoomConfig>("wals: []").is_err(), "unknown keys are refused");
         let e = serde_yaml::from_str::<SoundSource>("{x: 0, y: 0, kind: bang}").unwrap_err();
         assert!(e.to_string().contains("neither noise nor voice"), "{e}");
+    }
+
+    #[test]
+    fn a_mock_world_with_nan_sensors_is_refused_regression() {
+        // Found by miro_rl_store's hostile_configs (mock_world): the world's `sensors` section
+        // checked five of its fields; a NaN cliff sensor position, joint rate, bearing or range noise
+        // or face height was accepted, and made every cliff reading, joint or percept of the mock NaN.
+        use miro_rl_core::config::from_yaml;
+        for (key, text) in [
+            ("world.sensors.cliff_sensors[0][0]", "sensors: {cliff_sensors: [[.nan, 0.035], [0.11, -0.035]]}"),
+            ("world.sensors.cliff_sensors[1][1]", "sensors: {cliff_sensors: [[0.11, 0.035], [0.11, 7.0]]}"),
+            ("world.sensors.joint_rate", "sensors: {joint_rate: .nan}"),
+            ("world.sensors.joint_rate", "sensors: {joint_rate: 0}"),
+            ("world.sensors.bearing_noise", "sensors: {bearing_noise: .inf}"),
+            ("world.sensors.range_noise", "sensors: {range_noise: -1}"),
+            ("world.sensors.face_height", "sensors: {face_height: .nan}"),
+        ] {
+            let e = from_yaml::<RoomConfig>(text, "world").unwrap_err();
+            assert_eq!(e.key, key, "{text}: {e}");
+        }
+        assert!(from_yaml::<RoomConfig>("sensors: {joint_rate: 3.0, face_height: 0.8}", "world").is_ok());
     }
 }

@@ -10,8 +10,8 @@ use miro_rl_core::persona::{Persona, SyntheticUser};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::behaviour::{Behaviour, DockConfig, Pose};
-use crate::limits::{clip_velocity, MAX_ANGULAR, MAX_LINEAR};
+use miro_e::behaviour::{Behaviour, DockConfig, Pose};
+use miro_e::limits::{clip_velocity, MAX_ANGULAR, MAX_LINEAR};
 
 /// The mock's battery. Real MiRo-E: 6+ h active, 12+ h standby, 5 h to charge.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -328,7 +328,7 @@ impl Users {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::touch::{TouchConfig, TouchDecoder, TouchEvent};
+    use miro_e::touch::{TouchConfig, TouchDecoder, TouchEvent};
     use rand::SeedableRng;
     use rand_xoshiro::Xoshiro256PlusPlus;
 
