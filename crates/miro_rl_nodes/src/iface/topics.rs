@@ -77,3 +77,5 @@ pub const MOCK_TELEPORT: Spec<geometry_msgs::Pose2D> = Spec::relative("mock/tele
 pub const MOCK_SET_BALL: Spec<std_msgs::Float32MultiArray> =
     Spec::relative("mock/set_ball", "test hook: move the ball");
 pub const MOCK_PAUSE: Spec<std_msgs::String> = Spec::relative("mock/pause", "test hook: pause sensor streams");
+pub const MOCK_SUMMARY: Spec<std_msgs::String> =
+    Spec::relative("mock/summary", "the mock's key=value figures: battery, pose, falls, margins, users").latched();
