@@ -260,7 +260,7 @@ impl OnlineEnergy {
     /// Makes `d` the decision in force.
     fn announce(&mut self, d: Decision) -> Step {
         // map_or, not is_none_or: that needs Rust 1.82 and the MSRV is 1.80.
-        let changed = self.decision.map_or(true, |old| old.action != d.action);
+        let changed = self.decision.is_none_or(|old| old.action != d.action);
         self.decision = Some(d);
         Step { decision: d, changed, reason: analysis::reason(&d, self.threshold()) }
     }
