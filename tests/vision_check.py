@@ -3,7 +3,9 @@
 publishes no `person` itself; the vision node (not the mock) names the enrolled ones (alice and
 bob) on `person`, the engagement learner learns in each one's own table, and an unenrolled face
 (carol) engages as `_guest`. Also: the ball placed in the mock's world is seen, faces and balls
-carry stamped headers, and no person is ever named while someone else stands there."""
+carry stamped headers, and no person is ever named while someone else stands there. It watches
+until everything it checks has happened (each enrolled person named often, the guest seen, the
+ball seen, every table, the guest's too, learning), at most `~duration` seconds."""
 import os
 import time
 import unittest
@@ -11,7 +13,7 @@ import unittest
 import rospy
 import rostest
 import yaml
-from miro_rl_msgs.msg import Ball, EngagementAction, Faces, Person
+from miro_rl_msgs.msg import Ball, EngagementAction, EngagementStatus, Faces, Person
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
@@ -38,21 +40,51 @@ class Timeline:
                 return None
         return who
 
+    def confusion(self, persons):
+        """(who stood there, id published) -> count, over the person messages at which the persona
+        did not change within a second either side."""
+        out = {}
+        for t, m, _ in list(persons):
+            who = self.stable_at(t, 1.0)
+            if who is not None:
+                out[(who, m.id)] = out.get((who, m.id), 0) + 1
+        return out
+
 
 class Vision(unittest.TestCase):
     def test_vision_names_people_and_engagement_follows(self):
-        duration = rospy.get_param("~duration", 120.0)
+        duration = rospy.get_param("~duration", 180.0)
         data_dir = rospy.get_param("~data_dir")
         enrolled = rospy.get_param("~enrolled")          # persona name -> gallery id
         guests = rospy.get_param("~guests")              # persona names not in the gallery
         timeline = Timeline()
         persons, faces, balls, actions = [], [], [], []
+        learned = set()                                  # tables seen non-zero on engagement/status
         rospy.Subscriber("person", Person, lambda m: persons.append((time.time(), m, m._connection_header["callerid"])))
         rospy.Subscriber("faces", Faces, lambda m: faces.append(m))
         rospy.Subscriber("ball", Ball, lambda m: balls.append(m))
         rospy.Subscriber("engagement/action", EngagementAction, lambda m: actions.append(m))
+
+        def on_status(m):
+            if m.person and any(v != 0 for v in m.q):
+                learned.add(m.person)
+        rospy.Subscriber("engagement/status", EngagementStatus, on_status)
         self.assertTrue(wait_for(lambda: persons, 60), "no person message within 60 s")
-        time.sleep(duration)
+
+        tables = list(enrolled.values()) + ["_guest"]
+
+        def everything_seen():
+            c = timeline.confusion(persons)
+            engaged = [m.person for m in list(actions)]
+            return (all(c.get((who, pid), 0) > 10 for who, pid in enrolled.items())
+                    and all(c.get((who, "_guest"), 0) > 5 for who in guests)
+                    and any(b.seen for b in list(balls))
+                    and all(engaged.count(pid) > 3 for pid in enrolled.values())
+                    and "_guest" in engaged
+                    and all(pid in learned for pid in tables))
+        start = time.time()
+        wait_for(everything_seen, duration, step=0.5)    # the assertions below say what is missing
+        report("watched %.0f s (at most %.0f) until everything checked had happened" % (time.time() - start, duration))
 
         # Only the vision node speaks on `person`.
         callers = sorted(set(c for _, _, c in persons))
@@ -61,12 +93,7 @@ class Vision(unittest.TestCase):
 
         # Confusion: who stood there (persona) against the id published, where the persona did not
         # change within a second either side of the message.
-        confusion = {}
-        for t, m, _ in persons:
-            who = timeline.stable_at(t, 1.0)
-            if who is None:
-                continue
-            confusion[(who, m.id)] = confusion.get((who, m.id), 0) + 1
+        confusion = timeline.confusion(persons)
         for (who, pid), n in sorted(confusion.items()):
             report("  present %-6s -> person %-7s x%d" % (who or "-", pid, n))
         for who, pid in confusion:
@@ -103,11 +130,12 @@ class Vision(unittest.TestCase):
         save = rospy.ServiceProxy("engagement_learner/save", Trigger)
         save.wait_for_service(10)
         self.assertTrue(save().success)
-        for pid in list(enrolled.values()) + ["_guest"]:
+        report("tables seen learning on engagement/status: %s" % sorted(learned))
+        for pid in tables:
             path = os.path.join(data_dir, "engagement_%s.yaml" % pid)
             with open(path) as fh:
                 q = yaml.safe_load(fh)["q"]
-            self.assertTrue(any(v != 0 for row in q for v in row) or pid == "_guest", "%s learned nothing" % pid)
+            self.assertTrue(any(v != 0 for row in q for v in row), "%s learned nothing" % pid)
 
 
 if __name__ == "__main__":

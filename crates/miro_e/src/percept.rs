@@ -12,8 +12,7 @@ use thiserror::Error;
 /// Each camera looks out 27 degrees to its side of the head's axis (the spec's "27 degrees
 /// divergence"; the left camera to the left).
 pub const CAMERA_DIVERGENCE: f64 = 27.0 * std::f64::consts::PI / 180.0;
-/// Half the cameras' horizontal field of view, radians (60.6 degrees, the MDK's constants).
-pub const CAMERA_HALF_FOV: f64 = 60.6 * std::f64::consts::PI / 180.0;
+// Half the cameras' horizontal field of view is `Camera::HALF_FOV_H` (the shared vocabulary's).
 
 /// The cameras are named in the shared vocabulary (`miro_rl_core::vocab`); their geometry is here.
 pub use miro_rl_core::vocab::Camera;

@@ -15,7 +15,7 @@ use crate::behaviour::{Command, Pose};
 use crate::limits::{clamp_joints, clip_velocity, JOINT_DEFAULT};
 use crate::percept::{
     wrap, BallPercept, Camera, CameraAxis, CliffReading, FacePercept, JointReading, OdomReading, SonarReading,
-    SoundPercept, CAMERA_HALF_FOV, SONAR_MAX,
+    SoundPercept, SONAR_MAX,
 };
 
 /// A moving point: a ball on the floor or a person's face.
@@ -200,7 +200,7 @@ impl Sim {
         [Camera::Left, Camera::Right]
             .into_iter()
             .map(|c| (c, wrap(head - c.offset()), r))
-            .filter(|(_, cb, _)| cb.abs() < CAMERA_HALF_FOV)
+            .filter(|(_, cb, _)| cb.abs() < Camera::HALF_FOV_H)
             .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
     }
 

@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use image::RgbImage;
 use miro_face_dlib::{find_models_dir, find_test_images_dir, DlibEncoder};
+use miro_rl_core::time::{RosTime, WallTime};
 use miro_vision::face::{decode_photo, DetectorConfig, FaceDetect, FaceDetector, FaceEncoder};
 use miro_vision::frame::{decode_jpeg, encode_jpeg, FrameLimits};
 use miro_vision::gallery::Gallery;
@@ -208,7 +209,8 @@ fn main() {
     gallery.enroll("obama", vec![enc.encode(&f640, &face).unwrap()]).unwrap();
     let enc2 = DlibEncoder::open(&models).unwrap();
     let mut v = Vision::with_rustface(VisionConfig::default(), enc2, gallery).unwrap();
-    let mut now = 0.0;
+    let mut now = WallTime::from_secs(0.0);
+    let stamp = |t: WallTime| RosTime::from_secs(t.secs());
     let mut out = Vec::new();
     print(
         "Vision frame 640x360 (detect at 320), confirmed track",
@@ -216,7 +218,7 @@ fn main() {
         &measure(n, || {
             now += 0.066;
             out.clear();
-            v.handle(Input::Frame { camera: Camera::Left, stamp: now, image: f640.clone() }, now, &mut out);
+            v.handle(Input::Frame { camera: Camera::Left, stamp: stamp(now), image: f640.clone() }, now, &mut out);
         }),
     );
     print(
@@ -225,7 +227,7 @@ fn main() {
         &measure(n_enc, || {
             now += 10.0; // the old track is lost: the face is new again
             out.clear();
-            v.handle(Input::Frame { camera: Camera::Left, stamp: now, image: f640.clone() }, now, &mut out);
+            v.handle(Input::Frame { camera: Camera::Left, stamp: stamp(now), image: f640.clone() }, now, &mut out);
         }),
     );
     println!("end: VmRSS {}, VmHWM {}", proc_status("VmRSS:"), proc_status("VmHWM:"));

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use image::RgbImage;
 use miro_face_dlib::{find_models_dir, find_test_images_dir, DlibEncoder};
+use miro_rl_core::time::{RosTime, WallTime};
 use miro_vision::face::{decode_photo, DetectorConfig, Embedding, FaceDetector, FaceEncoder, Metric};
 use miro_vision::gallery::Gallery;
 use miro_vision::pipeline::{Camera, Event, Input, Vision, VisionConfig};
@@ -141,13 +142,15 @@ fn the_pipeline_enrolls_from_frames_and_names_people_in_camera_frames() {
     cfg.enroll.min_samples = 2;
     let mut v = Vision::with_rustface(cfg, enc, Gallery::new(&DlibEncoder::model_info())).unwrap();
     let mut out = Vec::new();
-    let mut now = 0.0;
-    let feed = |v: &mut Vision<DlibEncoder>, img: &RgbImage, frames: usize, now: &mut f64, out: &mut Vec<Event>| {
-        for _ in 0..frames {
-            v.handle(Input::Frame { camera: Camera::Left, stamp: *now, image: img.clone() }, *now, out);
-            *now += 0.4;
-        }
-    };
+    let mut now = WallTime::from_secs(0.0);
+    let feed =
+        |v: &mut Vision<DlibEncoder>, img: &RgbImage, frames: usize, now: &mut WallTime, out: &mut Vec<Event>| {
+            for _ in 0..frames {
+                let stamp = RosTime::from_secs(now.secs());
+                v.handle(Input::Frame { camera: Camera::Left, stamp, image: img.clone() }, *now, out);
+                *now += 0.4;
+            }
+        };
 
     let obama = camera_frame(&load(&images, "obama.jpg"));
     v.handle(Input::Enroll { id: "obama".into(), duration: 1.5 }, now, &mut out);

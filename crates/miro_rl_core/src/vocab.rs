@@ -246,6 +246,9 @@ pub enum Camera {
 
 impl Camera {
     pub const ALL: [Camera; 2] = [Camera::Left, Camera::Right];
+    /// Half of each camera's horizontal field of view, radians (60.6 degrees: the spec's, and
+    /// the MDK's `camera_model.py`). The one place this figure is written.
+    pub const HALF_FOV_H: f64 = 60.6 * std::f64::consts::PI / 180.0;
 
     pub fn label(self) -> &'static str {
         self.into()

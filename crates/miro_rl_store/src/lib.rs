@@ -1,4 +1,5 @@
-//! The file side of miro_rl: every read and write of a config or a table goes through here.
+//! The file side of miro_rl: every read and write of a config, a table, a gallery or a photo
+//! goes through here.
 //!
 //! - Saves are atomic: write a temporary file in the same folder, fsync it, rename it over the
 //!   target, fsync the folder. A crash at any point leaves the old file or the new one.

@@ -1,5 +1,7 @@
-//! Photos (JPEG or PNG) read from files: the face photos researchers enroll people from, and the
-//! ones the mock robot shows its cameras. Decoded as camera frames are (`miro_vision::face::decode_photo`).
+//! Photos (JPEG or PNG) read from files: the face photos researchers enroll people from, the ones
+//! the mock robot shows its cameras, and the saved frames `miro-rl ball detect` looks at. The one
+//! image reader of the suite (the vision crate reads no files: it takes bytes or images); decoded
+//! as camera frames are (`miro_vision::face::decode_photo`).
 
 use std::path::{Path, PathBuf};
 

@@ -20,8 +20,8 @@
 
 use std::f64::consts::PI;
 
-/// MiRo-E's horizontal half field of view (spec, MDK `camera_model.py`), radians.
-pub const MIRO_E_HALF_FOV_H: f64 = 60.6 * PI / 180.0;
+use miro_rl_core::vocab::Camera;
+
 /// MiRo-E's vertical half field of view (spec), radians. Used only by [`Lens::Equisolid`]'s documentation
 /// and tests: both lenses take their focal length from the horizontal figure.
 pub const MIRO_E_HALF_FOV_V: f64 = 31.8 * PI / 180.0;
@@ -80,7 +80,7 @@ pub struct CameraModel {
 impl CameraModel {
     /// MiRo-E's camera at `width` x `height` (320x176, 640x360 or 1280x720), pinhole lens.
     pub fn miro_e(width: u32, height: u32) -> Self {
-        Self::from_half_fov(width, height, MIRO_E_HALF_FOV_H, Lens::Pinhole)
+        Self::from_half_fov(width, height, Camera::HALF_FOV_H, Lens::Pinhole)
     }
 
     /// A camera whose horizontal half-FOV (radians, measured to the frame's left and right edges, i.e. to
@@ -252,9 +252,9 @@ mod tests {
         assert!((cam.focal_px - 180.3).abs() < 0.1, "{}", cam.focal_px);
         // The frame's left edge (x = -0.5) is 60.6 deg to the left, the right edge as far right.
         let (b, e) = cam.pixel_to_direction([-0.5, 179.5]);
-        assert!((b - MIRO_E_HALF_FOV_H).abs() < 1e-9 && e.abs() < 1e-9, "{b} {e}");
+        assert!((b - Camera::HALF_FOV_H).abs() < 1e-9 && e.abs() < 1e-9, "{b} {e}");
         let (b, _) = cam.pixel_to_direction([639.5, 179.5]);
-        assert!((b + MIRO_E_HALF_FOV_H).abs() < 1e-9);
+        assert!((b + Camera::HALF_FOV_H).abs() < 1e-9);
         // Up in the image is up in the world.
         let (_, e) = cam.pixel_to_direction([319.5, 0.0]);
         assert!(e > deg(40.0) && e < deg(46.0), "{}", e.to_degrees());
@@ -267,9 +267,9 @@ mod tests {
     #[test]
     fn equisolid_fits_the_vertical_fov_better() {
         let pin = CameraModel::miro_e(640, 360);
-        let fish = CameraModel::from_half_fov(640, 360, MIRO_E_HALF_FOV_H, Lens::Equisolid);
+        let fish = CameraModel::from_half_fov(640, 360, Camera::HALF_FOV_H, Lens::Equisolid);
         let (b, _) = fish.pixel_to_direction([-0.5, 179.5]);
-        assert!((b - MIRO_E_HALF_FOV_H).abs() < 1e-9);
+        assert!((b - Camera::HALF_FOV_H).abs() < 1e-9);
         let v_pin = pin.pixel_to_direction([319.5, -0.5]).1;
         let v_fish = fish.pixel_to_direction([319.5, -0.5]).1;
         assert!((v_fish - MIRO_E_HALF_FOV_V).abs() < deg(1.5), "{}", v_fish.to_degrees());
@@ -280,7 +280,7 @@ mod tests {
     fn round_trips() {
         for lens in [Lens::Pinhole, Lens::Equisolid] {
             for (w, h) in [(320, 176), (640, 360), (1280, 720)] {
-                let cam = CameraModel::from_half_fov(w, h, MIRO_E_HALF_FOV_H, lens);
+                let cam = CameraModel::from_half_fov(w, h, Camera::HALF_FOV_H, lens);
                 for i in 0..=20 {
                     for j in 0..=20 {
                         let px = [i as f64 * (w as f64 - 1.0) / 20.0, j as f64 * (h as f64 - 1.0) / 20.0];

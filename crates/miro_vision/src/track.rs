@@ -8,6 +8,7 @@ use std::collections::VecDeque;
 use serde::{Deserialize, Serialize};
 
 use miro_rl_core::config::{check_range, ConfigError, Validate};
+use miro_rl_core::time::{Clocked, WallTime};
 
 use crate::face::{Detection, FaceBox};
 use crate::gallery::Match;
@@ -98,10 +99,10 @@ pub struct Track {
     pub camera: Camera,
     pub bbox: FaceBox,
     pub score: f64,
-    pub first_seen: f64,
-    pub last_seen: f64,
-    /// When it was last recognised (clock time).
-    pub last_recognised: Option<f64>,
+    pub first_seen: WallTime,
+    pub last_seen: WallTime,
+    /// When it was last recognised.
+    pub last_recognised: Option<WallTime>,
     pub votes: VecDeque<Vote>,
 }
 
@@ -136,7 +137,7 @@ impl Track {
     }
 
     /// Whether this track should be recognised at `now`, and how urgently (lower first).
-    fn recognition_priority(&self, now: f64, cfg: &TrackConfig) -> Option<(u8, f64)> {
+    fn recognition_priority(&self, now: WallTime, cfg: &TrackConfig) -> Option<(u8, WallTime)> {
         let Some(last) = self.last_recognised else { return Some((0, self.first_seen)) };
         let confirmed = self.identity(cfg.confirm_votes).is_some_and(|i| i.confirmed);
         if !confirmed {
@@ -171,7 +172,7 @@ impl Tracker {
     /// Associates one camera's detections of a frame with its tracks (greedy, best overlap
     /// first; one detection per track) and starts new tracks for the rest. Returns the track id
     /// of each detection, in order.
-    pub fn update(&mut self, camera: Camera, detections: &[Detection], now: f64) -> Vec<u64> {
+    pub fn update(&mut self, camera: Camera, detections: &[Detection], now: WallTime) -> Vec<u64> {
         let mut pairs: Vec<(f32, usize, usize)> = Vec::new(); // (cost, track index, detection index)
         for (ti, t) in self.tracks.iter().enumerate().filter(|(_, t)| t.camera == camera) {
             for (di, d) in detections.iter().enumerate() {
@@ -225,8 +226,8 @@ impl Tracker {
 
     /// Of `ids` (tracks seen in this frame), those to recognise now, most urgent first, at most
     /// `max_recognitions_per_frame`.
-    pub fn due_for_recognition(&self, ids: &[u64], now: f64) -> Vec<u64> {
-        let mut due: Vec<((u8, f64), u64)> = ids
+    pub fn due_for_recognition(&self, ids: &[u64], now: WallTime) -> Vec<u64> {
+        let mut due: Vec<((u8, WallTime), u64)> = ids
             .iter()
             .filter_map(|&id| self.track(id).and_then(|t| t.recognition_priority(now, &self.cfg)).map(|p| (p, id)))
             .collect();
@@ -236,7 +237,7 @@ impl Tracker {
     }
 
     /// Records a recognition of track `id`.
-    pub fn vote(&mut self, id: u64, vote: Vote, now: f64) {
+    pub fn vote(&mut self, id: u64, vote: Vote, now: WallTime) {
         let max = self.cfg.max_votes;
         if let Some(t) = self.tracks.iter_mut().find(|t| t.id == id) {
             t.votes.push_back(vote);
@@ -249,7 +250,7 @@ impl Tracker {
 
     /// Marks a track as recognised at `now` without a vote (its recognition failed), so it is
     /// retried on the unconfirmed schedule.
-    pub fn attempted(&mut self, id: u64, now: f64) {
+    pub fn attempted(&mut self, id: u64, now: WallTime) {
         if let Some(t) = self.tracks.iter_mut().find(|t| t.id == id) {
             t.last_recognised = Some(now);
         }
@@ -260,7 +261,7 @@ impl Tracker {
     }
 
     /// Removes and returns the tracks not seen for `lost_after`.
-    pub fn expire(&mut self, now: f64) -> Vec<Track> {
+    pub fn expire(&mut self, now: WallTime) -> Vec<Track> {
         let lost_after = self.cfg.lost_after;
         let (lost, kept): (Vec<Track>, Vec<Track>) =
             self.tracks.drain(..).partition(|t| now - t.last_seen >= lost_after);
@@ -269,8 +270,8 @@ impl Tracker {
     }
 
     /// When the next track would be lost, if any.
-    pub fn deadline(&self) -> Option<f64> {
-        self.tracks.iter().map(|t| t.last_seen + self.cfg.lost_after).min_by(f64::total_cmp)
+    pub fn deadline(&self) -> Option<WallTime> {
+        self.tracks.iter().map(|t| t.last_seen + self.cfg.lost_after).min_by(WallTime::total_cmp)
     }
 
     /// Forgets every track's votes (the gallery changed: identities must be recomputed).
@@ -286,6 +287,10 @@ impl Tracker {
 mod tests {
     use super::*;
 
+    fn w(t: f64) -> WallTime {
+        WallTime::from_secs(t)
+    }
+
     fn det(x: f32, y: f32, w: f32) -> Detection {
         Detection { bbox: FaceBox::new(x, y, w, w), score: 5.0 }
     }
@@ -297,14 +302,14 @@ mod tests {
     #[test]
     fn a_moving_face_stays_one_track() {
         let mut t = Tracker::new(TrackConfig::default());
-        let a = t.update(Camera::Left, &[det(100.0, 100.0, 50.0)], 0.0);
-        let b = t.update(Camera::Left, &[det(110.0, 104.0, 52.0)], 0.1);
+        let a = t.update(Camera::Left, &[det(100.0, 100.0, 50.0)], w(0.0));
+        let b = t.update(Camera::Left, &[det(110.0, 104.0, 52.0)], w(0.1));
         assert_eq!(a, b);
         // Other camera: its own track.
-        let c = t.update(Camera::Right, &[det(110.0, 104.0, 52.0)], 0.1);
+        let c = t.update(Camera::Right, &[det(110.0, 104.0, 52.0)], w(0.1));
         assert_ne!(a, c);
         // A second face appears: new track; the first keeps its id.
-        let d = t.update(Camera::Left, &[det(400.0, 100.0, 50.0), det(115.0, 104.0, 52.0)], 0.2);
+        let d = t.update(Camera::Left, &[det(400.0, 100.0, 50.0), det(115.0, 104.0, 52.0)], w(0.2));
         assert_eq!(d[1], a[0]);
         assert_ne!(d[0], a[0]);
         assert_eq!(t.tracks().len(), 3);
@@ -313,14 +318,14 @@ mod tests {
     #[test]
     fn tracks_are_lost_after_the_timeout() {
         let mut t = Tracker::new(TrackConfig { lost_after: 1.0, ..Default::default() });
-        let a = t.update(Camera::Left, &[det(100.0, 100.0, 50.0)], 0.0);
-        assert_eq!(t.deadline(), Some(1.0));
-        assert!(t.expire(0.9).is_empty());
-        let lost = t.expire(1.0);
+        let a = t.update(Camera::Left, &[det(100.0, 100.0, 50.0)], w(0.0));
+        assert_eq!(t.deadline(), Some(w(1.0)));
+        assert!(t.expire(w(0.9)).is_empty());
+        let lost = t.expire(w(1.0));
         assert_eq!(lost.len(), 1);
         assert_eq!(lost[0].id, a[0]);
         // The same place later is a new track.
-        let b = t.update(Camera::Left, &[det(100.0, 100.0, 50.0)], 1.1);
+        let b = t.update(Camera::Left, &[det(100.0, 100.0, 50.0)], w(1.1));
         assert_ne!(a, b);
     }
 
@@ -328,21 +333,21 @@ mod tests {
     fn majority_smooths_identity() {
         let cfg = TrackConfig { confirm_votes: 2, max_votes: 5, ..Default::default() };
         let mut t = Tracker::new(cfg);
-        let id = t.update(Camera::Left, &[det(0.0, 0.0, 50.0)], 0.0)[0];
+        let id = t.update(Camera::Left, &[det(0.0, 0.0, 50.0)], w(0.0))[0];
         assert_eq!(t.identity(id), None);
-        t.vote(id, vote(Some("alice")), 0.0);
+        t.vote(id, vote(Some("alice")), w(0.0));
         let i = t.identity(id).unwrap();
         assert_eq!((i.id.as_deref(), i.confirmed), (Some("alice"), false));
-        t.vote(id, vote(Some("alice")), 0.1);
+        t.vote(id, vote(Some("alice")), w(0.1));
         assert!(t.identity(id).unwrap().confirmed);
         // One stray vote does not flip it.
-        t.vote(id, vote(None), 0.2);
+        t.vote(id, vote(None), w(0.2));
         let i = t.identity(id).unwrap();
         assert_eq!(i.id.as_deref(), Some("alice"));
         assert!((i.share - 2.0 / 3.0).abs() < 1e-6);
         // A consistent change does (old votes fall out of the window).
         for k in 0..4 {
-            t.vote(id, vote(Some("bob")), 1.0 + k as f64);
+            t.vote(id, vote(Some("bob")), w(1.0 + k as f64));
         }
         assert_eq!(t.identity(id).unwrap().id.as_deref(), Some("bob"));
         assert_eq!(t.track(id).unwrap().votes.len(), 5);
@@ -353,18 +358,18 @@ mod tests {
         let cfg =
             TrackConfig { recheck_after: 3.0, retry_after: 0.0, max_recognitions_per_frame: 1, ..Default::default() };
         let mut t = Tracker::new(cfg);
-        let ids = t.update(Camera::Left, &[det(0.0, 0.0, 50.0), det(300.0, 0.0, 50.0)], 0.0);
+        let ids = t.update(Camera::Left, &[det(0.0, 0.0, 50.0), det(300.0, 0.0, 50.0)], w(0.0));
         // Budget of one: the older new track first, the other on the next frame.
-        let due = t.due_for_recognition(&ids, 0.0);
+        let due = t.due_for_recognition(&ids, w(0.0));
         assert_eq!(due, vec![ids[0]]);
-        t.vote(ids[0], vote(Some("alice")), 0.0);
-        assert_eq!(t.due_for_recognition(&ids, 0.1), vec![ids[1]]);
-        t.vote(ids[1], vote(None), 0.1);
-        t.vote(ids[0], vote(Some("alice")), 0.2);
-        t.vote(ids[1], vote(None), 0.3);
+        t.vote(ids[0], vote(Some("alice")), w(0.0));
+        assert_eq!(t.due_for_recognition(&ids, w(0.1)), vec![ids[1]]);
+        t.vote(ids[1], vote(None), w(0.1));
+        t.vote(ids[0], vote(Some("alice")), w(0.2));
+        t.vote(ids[1], vote(None), w(0.3));
         // Both confirmed: nothing due until recheck_after.
-        assert!(t.due_for_recognition(&ids, 1.0).is_empty());
-        assert_eq!(t.due_for_recognition(&ids, 3.2), vec![ids[0]]);
+        assert!(t.due_for_recognition(&ids, w(1.0)).is_empty());
+        assert_eq!(t.due_for_recognition(&ids, w(3.2)), vec![ids[0]]);
     }
 
     #[test]

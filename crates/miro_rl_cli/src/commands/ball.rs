@@ -15,9 +15,9 @@ use clap::Subcommand;
 use image::RgbImage;
 use miro_vision::ball::{BallConfig, BallDetector, BallFile, BallPercept};
 use miro_vision::camera::CameraModel;
-use miro_vision::face::decode_photo;
 use serde::Serialize;
 
+use super::face::read_photo;
 use super::{config_source, Io};
 use crate::error::{CliError, Result};
 
@@ -76,11 +76,6 @@ pub fn load_config(path: Option<&Path>) -> Result<BallConfig> {
     }
 }
 
-fn read_image(path: &Path) -> Result<RgbImage> {
-    let bytes = std::fs::read(path).map_err(|e| CliError::usage(format!("cannot read {}: {e}", path.display())))?;
-    decode_photo(&bytes).map_err(|e| CliError::usage(format!("{}: {e}", path.display())))
-}
-
 /// Detects the ball in one image.
 pub fn detect_one(detector: &mut BallDetector, image: &Path, img: &RgbImage) -> BallRow {
     let sighting = detector.detect(img);
@@ -106,7 +101,7 @@ pub fn run(args: &BallArgs, io: &mut Io<'_>) -> Result<()> {
         io.print(&format!("Ball detection (config: {})\n", config_source(config.as_deref())))?;
     }
     for image in images {
-        let img = read_image(image)?;
+        let img = read_photo(image)?;
         let row = detect_one(&mut detector, image, &img);
         if *json {
             let line = serde_json::to_string(&row).map_err(|e| CliError::failure(format!("cannot write JSON: {e}")))?;

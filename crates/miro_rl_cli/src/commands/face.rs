@@ -158,7 +158,9 @@ fn open_encoder(models: Option<&Path>) -> Result<DlibEncoder> {
     DlibEncoder::open(&dir).map_err(|e| CliError::usage(e.to_string()))
 }
 
-fn read_photo(path: &Path) -> Result<RgbImage> {
+/// Reads and decodes a photo or saved frame through the store (`miro_rl_store::photo`, the one
+/// image reader), its errors naming the file.
+pub(super) fn read_photo(path: &Path) -> Result<RgbImage> {
     load_photo(path).map_err(|e| CliError::usage(miro_rl_core::error::Chain(&e).to_string()))
 }
 

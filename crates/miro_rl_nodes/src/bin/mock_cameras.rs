@@ -6,12 +6,9 @@
 //! measures with) and the pixels `miro_vision::synth`. A separate process from mock_miro, so that
 //! rendering and JPEG encoding never delay its 50 Hz sensor loop.
 //!
-//! Subscribes `sensors/odom` and `sensors/kinematic_joints` (from mock_miro: where the body is and
-//! where the head points), `mock/present` (std_msgs/String: the persona in view, empty for
-//! none; with `~person_view/walk` the person stays where they stood when they arrived and walks
-//! sideways from there) and `mock/ball` (std_msgs/Float32MultiArray `[x, y]`, `[]` for none:
-//! where mock_miro's world has the ball now, rolling or moved by a test; `~ball/diameter` sizes it). Publishes `sensors/caml/compressed` and `sensors/camr/compressed`
-//! (sensor_msgs/CompressedImage, format `jpeg`, stamped, frame ids `head_cam{l,r}_optical`).
+//! Its params and topics are `miro_rl_nodes::iface::mock_cameras` (`mock/present` names the
+//! persona in view, `mock/ball` says where mock_miro's world has the ball; with
+//! `~person_view/walk` the person stays where they stood when they arrived and walks sideways).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -21,30 +18,18 @@ use miro_e::behaviour::Pose;
 use miro_e::limits::JOINT_DEFAULT;
 use miro_e::view::{Camera, CameraPose, PersonView};
 use miro_rl_core::persona::Persona;
-use miro_rl_nodes::common::{self, param, NodeError, Shared, StartError, Topic};
+use miro_rl_nodes::common::{self, Shared, StartError, Topic};
+use miro_rl_nodes::iface::mock_cameras::Params;
+use miro_rl_nodes::iface::topics;
 use miro_rl_nodes::msgs::{nav_msgs, sensor_msgs, std_msgs};
 use miro_rl_store::load_config;
 use miro_rl_store::photo::load_photo;
-use miro_vision::camera::{CameraModel, BALL_DIAMETER_M};
+use miro_vision::camera::CameraModel;
 use miro_vision::face::{DetectorConfig, FaceDetector};
 use miro_vision::frame::encode_jpeg;
 use miro_vision::stage::{stage, BallAt, PhotoAt, Portrait};
 use miro_vision::synth::{render, Background, BallPlacement};
 use rosrust::ros_info;
-use serde::Deserialize;
-
-/// `~ball`: the ball's size (where it is comes from mock_miro's world, on `mock/ball`).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct BallPlace {
-    diameter: f64,
-}
-
-impl Default for BallPlace {
-    fn default() -> Self {
-        BallPlace { diameter: BALL_DIAMETER_M }
-    }
-}
 
 #[derive(Default)]
 struct Seen {
@@ -77,52 +62,32 @@ fn photos_of(
     Ok(out)
 }
 
-fn positive(name: &str, v: f64) -> Result<f64, NodeError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(NodeError::BadParam { name: common::resolved(name), problem: format!("{v} must be positive") })
-    }
-}
-
 fn main() {
     common::run("mock_cameras", || {
-        let width: u32 = param("~width", 640)?;
-        let height: u32 = param("~height", 360)?;
-        if !(16..=1920).contains(&width) || !(16..=1080).contains(&height) {
-            return Err(NodeError::BadParam {
-                name: common::resolved("~width"),
-                problem: format!("{width}x{height} is outside 16x16 .. 1920x1080"),
-            }
-            .into());
-        }
-        let rate = positive("~rate", param("~rate", 15.0)?)?;
-        let quality: u8 = param("~jpeg_quality", 80)?;
-        let view: PersonView = param("~person_view", PersonView::default())?;
-        view.validate().map_err(|problem| NodeError::BadParam { name: common::resolved("~person_view"), problem })?;
-        let ball: BallPlace = param("~ball", BallPlace::default())?;
-        positive("~ball/diameter", ball.diameter)?;
-        let seed: u64 = common::seed()?;
-        let personas: Vec<String> = param("~personas", Vec::new())?;
-        let face_dir: String = param("~face_dir", std::env::var("MIRO_RL_TEST_IMAGES").unwrap_or_default())?;
-        let photos = photos_of(&personas, Path::new(&face_dir), &view)?;
+        let p: Params = common::node_params()?;
+        let (width, height, view, ball) = (p.width, p.height, p.person_view.clone(), p.ball);
+        let face_dir = match p.face_dir.as_str() {
+            "" => std::env::var("MIRO_RL_TEST_IMAGES").unwrap_or_default(),
+            dir => dir.to_string(),
+        };
+        let photos = photos_of(&p.personas, Path::new(&face_dir), &view)?;
 
         let seen = Shared::new(Seen::default());
         let s = seen.clone();
-        let _odom = rosrust::subscribe("sensors/odom", 2, move |m: nav_msgs::Odometry| {
+        let _odom = common::subscribe(&topics::ODOM_RELATIVE, "", 2, move |m: nav_msgs::Odometry| {
             let q = m.pose.pose.orientation;
             let theta = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
             s.lock().pose = Pose { x: m.pose.pose.position.x, y: m.pose.pose.position.y, theta };
         })?;
         let s = seen.clone();
-        let _joints = rosrust::subscribe("sensors/kinematic_joints", 2, move |m: sensor_msgs::JointState| {
+        let _joints = common::subscribe(&topics::JOINTS_RELATIVE, "", 2, move |m: sensor_msgs::JointState| {
             if let [tilt, lift, yaw, pitch] = m.position[..] {
                 s.lock().joints = Some([tilt, lift, yaw, pitch]);
             }
         })?;
         let s = seen.clone();
         let arrival_clock = common::Clock::start();
-        let _present = rosrust::subscribe("mock/present", 2, move |m: std_msgs::String| {
+        let _present = common::subscribe(&topics::MOCK_PRESENT, "", 2, move |m: std_msgs::String| {
             let mut s = s.lock();
             if s.present != m.data {
                 s.arrived = (s.pose, arrival_clock.now());
@@ -130,29 +95,21 @@ fn main() {
             }
         })?;
         let s = seen.clone();
-        let _ball = rosrust::subscribe("mock/ball", 2, move |m: std_msgs::Float32MultiArray| {
+        let _ball = common::subscribe(&topics::MOCK_BALL, "", 2, move |m: std_msgs::Float32MultiArray| {
             s.lock().ball = match m.data[..] {
                 [x, y] if x.is_finite() && y.is_finite() => Some([x.into(), y.into()]),
                 _ => None,
             };
         })?;
         let cams = [
-            (
-                Camera::Left,
-                Topic::<sensor_msgs::CompressedImage>::new("sensors/caml/compressed", 2)?,
-                Camera::Left.optical_frame(),
-            ),
-            (
-                Camera::Right,
-                Topic::<sensor_msgs::CompressedImage>::new("sensors/camr/compressed", 2)?,
-                Camera::Right.optical_frame(),
-            ),
+            (Camera::Left, Topic::declared(&topics::CAML, "", 2)?),
+            (Camera::Right, Topic::declared(&topics::CAMR, "", 2)?),
         ];
         let model = CameraModel::miro_e(width, height);
-        let background = Background { seed, ..Background::default() };
-        ros_info!("mock_cameras: {width}x{height} at {rate} Hz, ball of {} m where mock/ball says", ball.diameter);
+        let background = Background { seed: p.seed, ..Background::default() };
+        ros_info!("mock_cameras: {width}x{height} at {} Hz, ball of {} m where mock/ball says", p.rate, ball.diameter);
         let clock = arrival_clock;
-        let period = Duration::from_secs_f64(1.0 / rate);
+        let period = Duration::from_secs_f64(1.0 / p.rate);
         let mut next = std::time::Instant::now();
         while rosrust::is_ok() {
             let t = clock.now();
@@ -165,9 +122,9 @@ fn main() {
                 Some(_) => view.face_position(&arrived.0, t - arrived.1),
                 None => view.face_position(&pose, t),
             };
-            let stamp = rosrust::now();
+            let stamp = common::ros_time();
             let shown = photos.get(&present).filter(|p| !p.is_empty());
-            for (camera, topic, frame_id) in &cams {
+            for (camera, topic) in &cams {
                 let cam = CameraPose::of(*camera, &pose, &joints);
                 let faces: Vec<PhotoAt> = shown
                     .map(|p| {
@@ -185,9 +142,9 @@ fn main() {
                     .into_iter()
                     .collect();
                 let frame = render(&stage(&model, background, &faces, &balls));
-                let data = encode_jpeg(&frame, quality)?;
+                let data = encode_jpeg(&frame, p.jpeg_quality)?;
                 topic.send(sensor_msgs::CompressedImage {
-                    header: std_msgs::Header { seq: 0, stamp, frame_id: frame_id.to_string() },
+                    header: common::header(stamp, camera.optical_frame()),
                     format: "jpeg".into(),
                     data,
                 });

@@ -9,255 +9,36 @@
 //! embeddings of the single face in view for the requested duration; it is refused when several
 //! faces are in view, when no face was seen, when the samples disagree, or when the face is
 //! already enrolled as someone else. The caller saves the gallery on `GalleryChanged`.
+//!
+//! **Clocks.** The pipeline's own timing (tracks lost after `lost_after`, recognition rechecks,
+//! enrollment samples and durations) runs on the caller's monotonic clock, [`WallTime`]: it is
+//! about how long a face has been in front of the camera in real seconds, whatever the stamps say
+//! and however late a frame is processed. A frame's header stamp ([`RosTime`]) is only carried
+//! through, into the events that report on that frame.
+//!
+//! Files: `config.rs` (the settings), `events.rs` (inputs, events, refusals), `enroll.rs`
+//! (enrollment), this one (frames, tracks and recognition).
 
 use image::RgbImage;
-use serde::{Deserialize, Serialize};
 
-use miro_rl_core::config::{check_range, join, ConfigError, Validate};
-use miro_rl_core::engagement::{validate_person_id, GUEST};
+use miro_rl_core::engagement::GUEST;
+use miro_rl_core::time::{Clocked, RosTime, WallTime};
 
-use crate::face::{DetectorConfig, Embedding, EncodeError, FaceBox, FaceDetect, FaceDetector, FaceEncoder, ModelInfo};
+use crate::face::{Detection, FaceDetect, FaceDetector, FaceEncoder, ModelInfo};
 use crate::gallery::{Gallery, GalleryError};
-use crate::track::{TrackConfig, Tracker, Vote};
+use crate::track::{Tracker, Vote};
+
+mod config;
+mod enroll;
+mod events;
+
+pub use config::{EnrollConfig, VisionConfig};
+pub use events::{EnrollRefusal, Event, FaceReport, FrameRefusal, Input};
+
+use enroll::Enrollment;
 
 /// MiRo-E's two eye cameras, named in the shared vocabulary.
 pub use miro_rl_core::vocab::Camera;
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct EnrollConfig {
-    /// Seconds between two samples of the face being enrolled.
-    pub sample_interval: f64,
-    /// Enrollment ends early once it has this many samples.
-    pub max_samples: usize,
-    /// Fewer samples than this at the end: refused.
-    pub min_samples: usize,
-    /// Longest enrollment a request may ask for, seconds.
-    pub max_duration: f64,
-}
-
-impl Default for EnrollConfig {
-    fn default() -> Self {
-        EnrollConfig { sample_interval: 0.3, max_samples: 8, min_samples: 3, max_duration: 60.0 }
-    }
-}
-
-impl Validate for EnrollConfig {
-    fn validate(&self, p: &str) -> Result<(), ConfigError> {
-        check_range(p, "sample_interval", self.sample_interval, 0.0, 60.0, false)?;
-        check_range(p, "max_samples", self.max_samples as f64, 1.0, 1000.0, false)?;
-        check_range(p, "min_samples", self.min_samples as f64, 1.0, self.max_samples as f64, false)?;
-        check_range(p, "max_duration", self.max_duration, 0.0, 3600.0, true)?;
-        Ok(())
-    }
-}
-
-impl EnrollConfig {
-    /// The duration an enroll request (`miro_rl_msgs/Enroll`'s `duration`) asks for, as
-    /// [`Input::Enroll`] takes it: 0 asks for `default`; anything else is passed on as given, and
-    /// the pipeline refuses it unless it is in (0, `max_duration`] (negative, NaN, infinite, too long).
-    pub fn requested_duration(requested: f32, default: f64) -> f64 {
-        if requested == 0.0 {
-            default
-        } else {
-            f64::from(requested)
-        }
-    }
-
-    /// How long a caller waits for the answer to an enroll request: the longest enrollment
-    /// allowed plus `margin` seconds, whatever the request asked for (a config that passed
-    /// [`Validate`] and a finite, non-negative margin give a finite wait).
-    pub fn reply_timeout(&self, margin: f64) -> std::time::Duration {
-        std::time::Duration::try_from_secs_f64(self.max_duration + margin)
-            .unwrap_or(std::time::Duration::from_secs(3600))
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct VisionConfig {
-    pub detector: DetectorConfig,
-    pub tracks: TrackConfig,
-    pub enroll: EnrollConfig,
-    /// Frames larger than this are refused (pixels).
-    pub max_width: u32,
-    pub max_height: u32,
-}
-
-impl Default for VisionConfig {
-    fn default() -> Self {
-        VisionConfig {
-            detector: DetectorConfig::default(),
-            tracks: TrackConfig::default(),
-            enroll: EnrollConfig::default(),
-            max_width: 1920,
-            max_height: 1080,
-        }
-    }
-}
-
-impl Validate for VisionConfig {
-    fn validate(&self, p: &str) -> Result<(), ConfigError> {
-        self.detector.validate(&join(p, "detector"))?;
-        self.tracks.validate(&join(p, "tracks"))?;
-        self.enroll.validate(&join(p, "enroll"))?;
-        check_range(p, "max_width", self.max_width as f64, 1.0, 16384.0, false)?;
-        check_range(p, "max_height", self.max_height as f64, 1.0, 16384.0, false)?;
-        Ok(())
-    }
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub enum Input {
-    /// A decoded frame at full resolution; `stamp` is its header time (copied into the events).
-    Frame {
-        camera: Camera,
-        stamp: f64,
-        image: RgbImage,
-    },
-    /// Enroll the single face in view as `id` over `duration` seconds (added to any embeddings
-    /// `id` already has: forget first to replace them).
-    Enroll {
-        id: String,
-        duration: f64,
-    },
-    /// Cancel a running enrollment (nothing is added).
-    CancelEnroll,
-    /// Delete a person from the gallery.
-    Forget {
-        id: String,
-    },
-    Tick,
-}
-
-/// One face in one frame.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FaceReport {
-    pub camera: Camera,
-    pub bbox: FaceBox,
-    /// The detector's score.
-    pub score: f64,
-    pub track: u64,
-    /// The track's smoothed identity: the person, or `None` for a guest (or not yet recognised).
-    pub id: Option<String>,
-    /// False until the track has been recognised once.
-    pub recognised: bool,
-    /// True once the identity has enough agreeing votes.
-    pub confirmed: bool,
-    /// Mean distance of the votes for the identity (infinite before any).
-    pub distance: f32,
-    /// Confidence in the identity, in [0, 1].
-    pub confidence: f32,
-}
-
-impl FaceReport {
-    /// The person's id, or `_guest`.
-    pub fn label(&self) -> &str {
-        self.id.as_deref().unwrap_or(GUEST)
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum FrameRefusal {
-    #[error("the frame is empty ({0}x{1})")]
-    Empty(u32, u32),
-    #[error("the frame is {0}x{1}, larger than the {2}x{3} allowed")]
-    TooLarge(u32, u32, u32, u32),
-    #[error("the frame stamp {0} is not finite")]
-    BadStamp(f64),
-}
-
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum EnrollRefusal {
-    #[error("{0}")]
-    BadId(String),
-    #[error("duration {0} s is outside (0, {1}]")]
-    BadDuration(f64, f64),
-    #[error("an enrollment of {0:?} is already running")]
-    Busy(String),
-    #[error("{count} faces in view of the {} camera: enrollment needs exactly one", camera.label())]
-    SeveralFaces { camera: Camera, count: usize },
-    #[error("no face was seen")]
-    NoFace,
-    #[error("only {got} samples of the face, {needed} needed")]
-    TooFewSamples { got: usize, needed: usize },
-    #[error("the samples disagree (distance {0:.3} between two of them): more than one person in view?")]
-    Inconsistent(f32),
-    #[error("this face is already enrolled as {0:?}")]
-    AlreadyEnrolledAs(String),
-    #[error("cancelled")]
-    Cancelled,
-    #[error("the gallery refused the samples: {0}")]
-    Gallery(String),
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub enum Event {
-    /// Every frame: its faces (possibly none).
-    Faces {
-        camera: Camera,
-        stamp: f64,
-        width: u32,
-        height: u32,
-        faces: Vec<FaceReport>,
-    },
-    /// An enrolled person is in view (confirmed track), once per frame that shows them; or, as
-    /// [`GUEST`], a confirmed face that matches no one (at most one guest per frame), with a
-    /// confidence that grows with its distance past the threshold (at least 0.5).
-    PersonSeen {
-        camera: Camera,
-        stamp: f64,
-        id: String,
-        confidence: f32,
-        track: u64,
-    },
-    TrackLost {
-        camera: Camera,
-        track: u64,
-        id: Option<String>,
-    },
-    EnrollStarted {
-        id: String,
-        until: f64,
-    },
-    EnrollProgress {
-        id: String,
-        samples: usize,
-    },
-    EnrollDone {
-        id: String,
-        samples: usize,
-        total: usize,
-    },
-    EnrollRefused {
-        id: String,
-        reason: EnrollRefusal,
-    },
-    Forgotten {
-        id: String,
-        existed: bool,
-    },
-    /// The gallery changed (enroll or forget): save it.
-    GalleryChanged,
-    FrameRefused {
-        camera: Camera,
-        stamp: f64,
-        reason: FrameRefusal,
-    },
-    EncodeFailed {
-        camera: Camera,
-        track: u64,
-        error: EncodeError,
-    },
-}
-
-#[derive(Debug, Clone)]
-struct Enrollment {
-    id: String,
-    until: f64,
-    samples: Vec<Embedding>,
-    last_sample: Option<f64>,
-}
 
 /// Faces from frames, against a gallery. Generic over the encoder (and the detector, for tests).
 pub struct Vision<E: FaceEncoder, D: FaceDetect = FaceDetector> {
@@ -271,7 +52,7 @@ pub struct Vision<E: FaceEncoder, D: FaceDetect = FaceDetector> {
 }
 
 impl<E: FaceEncoder> Vision<E, FaceDetector> {
-    /// With rustface as the detector. `cfg` must have passed [`Validate`].
+    /// With rustface as the detector. `cfg` must have passed [`miro_rl_core::config::Validate`].
     pub fn with_rustface(cfg: VisionConfig, encoder: E, gallery: Gallery) -> Result<Self, GalleryError> {
         let detector = FaceDetector::new(cfg.detector.clone());
         Vision::new(cfg, encoder, detector, gallery)
@@ -286,6 +67,10 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
         gallery.check_model(&model)?;
         let tracker = Tracker::new(cfg.tracks.clone());
         Ok(Vision { cfg, encoder, detector, model, gallery, tracker, enrolling: None })
+    }
+
+    pub fn config(&self) -> &VisionConfig {
+        &self.cfg
     }
 
     pub fn gallery(&self) -> &Gallery {
@@ -309,15 +94,16 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
     }
 
     /// The next time at which `Tick` has something to do (a track to lose, an enrollment to end).
-    pub fn deadline(&self) -> Option<f64> {
+    pub fn deadline(&self) -> Option<WallTime> {
         let e = self.enrolling.as_ref().map(|e| e.until);
         match (self.tracker.deadline(), e) {
-            (Some(a), Some(b)) => Some(a.min(b)),
+            (Some(a), Some(b)) => Some(a.earliest(b)),
             (a, b) => a.or(b),
         }
     }
 
-    pub fn handle(&mut self, input: Input, now: f64, out: &mut Vec<Event>) {
+    /// Handles one input at `now` (the caller's monotonic clock); the events go to `out`.
+    pub fn handle(&mut self, input: Input, now: WallTime, out: &mut Vec<Event>) {
         self.timeouts(now, out);
         match input {
             Input::Frame { camera, stamp, image } => self.frame(camera, stamp, &image, now, out),
@@ -339,7 +125,7 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
         }
     }
 
-    fn timeouts(&mut self, now: f64, out: &mut Vec<Event>) {
+    fn timeouts(&mut self, now: WallTime, out: &mut Vec<Event>) {
         for t in self.tracker.expire(now) {
             let id = t.identity(self.cfg.tracks.confirm_votes).and_then(|i| i.id);
             out.push(Event::TrackLost { camera: t.camera, track: t.id, id });
@@ -349,72 +135,8 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
         }
     }
 
-    fn start_enroll(&mut self, id: String, duration: f64, now: f64, out: &mut Vec<Event>) {
-        let refusal = if let Err(e) = validate_person_id(&id) {
-            Some(EnrollRefusal::BadId(e.to_string()))
-        } else if !(duration.is_finite() && duration > 0.0 && duration <= self.cfg.enroll.max_duration) {
-            Some(EnrollRefusal::BadDuration(duration, self.cfg.enroll.max_duration))
-        } else {
-            self.enrolling.as_ref().map(|e| EnrollRefusal::Busy(e.id.clone()))
-        };
-        match refusal {
-            Some(reason) => out.push(Event::EnrollRefused { id, reason }),
-            None => {
-                let until = now + duration;
-                self.enrolling = Some(Enrollment { id: id.clone(), until, samples: Vec::new(), last_sample: None });
-                out.push(Event::EnrollStarted { id, until });
-            }
-        }
-    }
-
-    fn finish_enroll(&mut self, out: &mut Vec<Event>) {
-        let Some(e) = self.enrolling.take() else { return };
-        let id = e.id.clone();
-        match self.check_samples(&e) {
-            Err(reason) => out.push(Event::EnrollRefused { id, reason }),
-            Ok(()) => {
-                let samples = e.samples.len();
-                match self.gallery.enroll(&e.id, e.samples) {
-                    Ok(total) => {
-                        self.tracker.clear_votes();
-                        out.push(Event::EnrollDone { id, samples, total });
-                        out.push(Event::GalleryChanged);
-                    }
-                    Err(err) => out.push(Event::EnrollRefused { id, reason: EnrollRefusal::Gallery(err.to_string()) }),
-                }
-            }
-        }
-    }
-
-    fn check_samples(&self, e: &Enrollment) -> Result<(), EnrollRefusal> {
-        let needed = self.cfg.enroll.min_samples;
-        if e.samples.is_empty() {
-            return Err(EnrollRefusal::NoFace);
-        }
-        if e.samples.len() < needed {
-            return Err(EnrollRefusal::TooFewSamples { got: e.samples.len(), needed });
-        }
-        let worst = e
-            .samples
-            .iter()
-            .flat_map(|a| e.samples.iter().map(move |b| a.distance(b, self.model.metric)))
-            .fold(0.0f32, f32::max);
-        if worst >= self.gallery.threshold {
-            return Err(EnrollRefusal::Inconsistent(worst));
-        }
-        for s in &e.samples {
-            if let Some(other) = self.gallery.identify(s).id {
-                if other != e.id {
-                    return Err(EnrollRefusal::AlreadyEnrolledAs(other));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn frame(&mut self, camera: Camera, stamp: f64, image: &RgbImage, now: f64, out: &mut Vec<Event>) {
-        let (w, h) = image.dimensions();
-        let refusal = if !stamp.is_finite() {
+    fn refusal(&self, stamp: RosTime, w: u32, h: u32) -> Option<FrameRefusal> {
+        if !stamp.is_finite() {
             Some(FrameRefusal::BadStamp(stamp))
         } else if w == 0 || h == 0 {
             Some(FrameRefusal::Empty(w, h))
@@ -422,8 +144,12 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
             Some(FrameRefusal::TooLarge(w, h, self.cfg.max_width, self.cfg.max_height))
         } else {
             None
-        };
-        if let Some(reason) = refusal {
+        }
+    }
+
+    fn frame(&mut self, camera: Camera, stamp: RosTime, image: &RgbImage, now: WallTime, out: &mut Vec<Event>) {
+        let (w, h) = image.dimensions();
+        if let Some(reason) = self.refusal(stamp, w, h) {
             out.push(Event::FrameRefused { camera, stamp, reason });
             return;
         }
@@ -431,42 +157,13 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
         let detections: Vec<_> = self.detector.detect(image).into_iter().filter(|d| d.bbox.is_valid_in(w, h)).collect();
         let tracks = self.tracker.update(camera, &detections, now);
         let due = self.tracker.due_for_recognition(&tracks, now);
-
-        // Enrollment: one sample of the single face in view, now and then.
-        let mut enroll_sample: Option<(usize, Embedding)> = None;
-        let mut enroll_refused = None;
-        if let Some(e) = &self.enrolling {
-            if detections.len() > 1 {
-                enroll_refused = Some(EnrollRefusal::SeveralFaces { camera, count: detections.len() });
-            } else if detections.len() == 1
-                && e.samples.len() < self.cfg.enroll.max_samples
-                && e.last_sample.map_or(true, |t| now - t >= self.cfg.enroll.sample_interval)
-            {
-                match self.encoder.encode(image, &detections[0].bbox) {
-                    Ok(emb) if emb.dims() == self.model.dims && emb.is_finite() => enroll_sample = Some((0, emb)),
-                    Ok(emb) => out.push(Event::EncodeFailed {
-                        camera,
-                        track: tracks[0],
-                        error: if emb.is_finite() {
-                            EncodeError::WrongSize { got: emb.dims(), expected: self.model.dims }
-                        } else {
-                            EncodeError::NotFinite
-                        },
-                    }),
-                    Err(error) => out.push(Event::EncodeFailed { camera, track: tracks[0], error }),
-                }
-            }
-        }
-        if let Some(reason) = enroll_refused {
-            let e = self.enrolling.take().expect("enrolling");
-            out.push(Event::EnrollRefused { id: e.id, reason });
-        }
+        let enroll_sample = self.enroll_sample(camera, image, &detections, &tracks, now, out);
 
         // Recognition of the tracks that are due (reusing the enrollment sample's embedding).
         for track in due {
             let Some(di) = tracks.iter().position(|&t| t == track) else { continue };
             let emb = match &enroll_sample {
-                Some((i, emb)) if *i == di => Ok(emb.clone()),
+                Some(emb) if di == 0 => Ok(emb.clone()),
                 _ => self.encoder.encode(image, &detections[di].bbox),
             };
             match emb {
@@ -481,11 +178,28 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
             }
         }
 
+        let (faces, seen) = self.reports(camera, stamp, &detections, &tracks);
+        out.push(Event::Faces { camera, stamp, width: w, height: h, faces });
+        out.extend(seen);
+        if let Some(emb) = enroll_sample {
+            self.add_sample(emb, now, out);
+        }
+    }
+
+    /// Every face of the frame, and who is seen: each confirmed enrolled person, and at most one
+    /// guest (the first confirmed face that matches no one).
+    fn reports(
+        &self,
+        camera: Camera,
+        stamp: RosTime,
+        detections: &[Detection],
+        tracks: &[u64],
+    ) -> (Vec<FaceReport>, Vec<Event>) {
         let mut faces = Vec::with_capacity(detections.len());
         let mut seen = Vec::new();
         let mut guest_seen = false;
         let threshold = self.gallery.threshold;
-        for (d, &track) in detections.iter().zip(&tracks) {
+        for (d, &track) in detections.iter().zip(tracks) {
             let ident = self.tracker.identity(track);
             let report = FaceReport {
                 camera,
@@ -511,25 +225,20 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
             }
             faces.push(report);
         }
-        out.push(Event::Faces { camera, stamp, width: w, height: h, faces });
-        out.extend(seen);
-
-        if let Some((_, emb)) = enroll_sample {
-            if let Some(e) = &mut self.enrolling {
-                e.samples.push(emb);
-                e.last_sample = Some(now);
-                out.push(Event::EnrollProgress { id: e.id.clone(), samples: e.samples.len() });
-                if e.samples.len() >= self.cfg.enroll.max_samples {
-                    self.finish_enroll(out);
-                }
-            }
-        }
+        (faces, seen)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::face::{Embedding, FaceBox};
+    use crate::track::TrackConfig;
+    use miro_rl_core::config::Validate;
+
+    fn w(t: f64) -> WallTime {
+        WallTime::from_secs(t)
+    }
     use crate::face::{DummyEncoder, ScriptedDetector};
     use image::Rgb;
 
@@ -572,7 +281,11 @@ mod tests {
         let boxes: Vec<FaceBox> = faces.iter().map(|f| f.0).collect();
         v.detector_mut().set(&boxes);
         let mut out = Vec::new();
-        v.handle(Input::Frame { camera: Camera::Left, stamp: 100.0 + now, image: frame(faces) }, now, &mut out);
+        v.handle(
+            Input::Frame { camera: Camera::Left, stamp: RosTime::from_secs(100.0 + now), image: frame(faces) },
+            w(now),
+            &mut out,
+        );
         out
     }
 
@@ -667,11 +380,11 @@ mod tests {
         let mut v = vision(gallery_with(&[("alice", RED)]), VisionConfig::default());
         show(&mut v, &[(b(100.0, 100.0), RED)], 0.0);
         show(&mut v, &[(b(100.0, 100.0), RED)], 0.1);
-        assert_eq!(v.deadline(), Some(1.1));
+        assert_eq!(v.deadline(), Some(w(1.1)));
         let mut out = Vec::new();
-        v.handle(Input::Tick, 1.0, &mut out);
+        v.handle(Input::Tick, w(1.0), &mut out);
         assert!(out.is_empty());
-        v.handle(Input::Tick, 1.1, &mut out);
+        v.handle(Input::Tick, w(1.1), &mut out);
         assert!(matches!(&out[..], [Event::TrackLost { id: Some(a), .. }] if a == "alice"), "{out:?}");
         assert!(v.tracker().tracks().is_empty());
         // Back in view: a new track, recognised again.
@@ -684,8 +397,8 @@ mod tests {
     fn enrollment_collects_the_single_face_then_recognises_it() {
         let mut v = vision(gallery_with(&[("alice", RED)]), VisionConfig::default());
         let mut out = Vec::new();
-        v.handle(Input::Enroll { id: "bob".into(), duration: 3.0 }, 0.0, &mut out);
-        assert!(matches!(&out[..], [Event::EnrollStarted { until, .. }] if *until == 3.0));
+        v.handle(Input::Enroll { id: "bob".into(), duration: 3.0 }, w(0.0), &mut out);
+        assert!(matches!(&out[..], [Event::EnrollStarted { until, .. }] if *until == w(3.0)));
         let mut all = Vec::new();
         for k in 0..40 {
             all.extend(show(&mut v, &[(b(200.0, 100.0), GREEN)], 0.05 + k as f64 / 15.0));
@@ -709,21 +422,21 @@ mod tests {
         let mut v = vision(gallery_with(&[("alice", RED)]), VisionConfig::default());
         let mut out = Vec::new();
         // No face during the whole duration.
-        v.handle(Input::Enroll { id: "bob".into(), duration: 1.0 }, 0.0, &mut out);
+        v.handle(Input::Enroll { id: "bob".into(), duration: 1.0 }, w(0.0), &mut out);
         show(&mut v, &[], 0.5);
-        assert_eq!(v.deadline(), Some(1.0));
+        assert_eq!(v.deadline(), Some(w(1.0)));
         out.clear();
-        v.handle(Input::Tick, 1.0, &mut out);
+        v.handle(Input::Tick, w(1.0), &mut out);
         assert_eq!(out, vec![Event::EnrollRefused { id: "bob".into(), reason: EnrollRefusal::NoFace }]);
         // Two faces.
-        v.handle(Input::Enroll { id: "bob".into(), duration: 2.0 }, 2.0, &mut out);
+        v.handle(Input::Enroll { id: "bob".into(), duration: 2.0 }, w(2.0), &mut out);
         let ev = show(&mut v, &[(b(100.0, 100.0), GREEN), (b(400.0, 100.0), BLUE)], 2.1);
         assert!(ev
             .iter()
             .any(|e| matches!(e, Event::EnrollRefused { reason: EnrollRefusal::SeveralFaces { count: 2, .. }, .. })));
         assert!(!v.is_enrolling());
         // Alice's face under another name.
-        v.handle(Input::Enroll { id: "carol".into(), duration: 5.0 }, 4.0, &mut out);
+        v.handle(Input::Enroll { id: "carol".into(), duration: 5.0 }, w(4.0), &mut out);
         let mut all = Vec::new();
         for k in 0..20 {
             all.extend(show(&mut v, &[(b(100.0, 100.0), RED)], 4.1 + k as f64 * 0.35));
@@ -737,10 +450,10 @@ mod tests {
         assert!(!v.gallery().contains("bob") && !v.gallery().contains("carol"));
         // Bad requests.
         out.clear();
-        v.handle(Input::Enroll { id: "_guest".into(), duration: 2.0 }, 20.0, &mut out);
-        v.handle(Input::Enroll { id: "dave".into(), duration: f64::NAN }, 20.0, &mut out);
-        v.handle(Input::Enroll { id: "dave".into(), duration: 2.0 }, 20.0, &mut out);
-        v.handle(Input::Enroll { id: "erin".into(), duration: 2.0 }, 20.0, &mut out);
+        v.handle(Input::Enroll { id: "_guest".into(), duration: 2.0 }, w(20.0), &mut out);
+        v.handle(Input::Enroll { id: "dave".into(), duration: f64::NAN }, w(20.0), &mut out);
+        v.handle(Input::Enroll { id: "dave".into(), duration: 2.0 }, w(20.0), &mut out);
+        v.handle(Input::Enroll { id: "erin".into(), duration: 2.0 }, w(20.0), &mut out);
         out.retain(|e| !matches!(e, Event::TrackLost { .. }));
         assert!(matches!(&out[0], Event::EnrollRefused { reason: EnrollRefusal::BadId(_), .. }));
         assert!(matches!(&out[1], Event::EnrollRefused { reason: EnrollRefusal::BadDuration(..), .. }));
@@ -754,13 +467,13 @@ mod tests {
         show(&mut v, &[(b(100.0, 100.0), RED)], 0.0);
         show(&mut v, &[(b(100.0, 100.0), RED)], 0.1);
         let mut out = Vec::new();
-        v.handle(Input::Forget { id: "alice".into() }, 0.2, &mut out);
+        v.handle(Input::Forget { id: "alice".into() }, w(0.2), &mut out);
         assert_eq!(out, vec![Event::Forgotten { id: "alice".into(), existed: true }, Event::GalleryChanged]);
         let ev = show(&mut v, &[(b(100.0, 100.0), RED)], 0.3);
         assert_eq!(faces_of(&ev)[0].id, None);
         assert!(!persons_seen(&ev).contains(&"alice".to_string()));
         out.clear();
-        v.handle(Input::Forget { id: "alice".into() }, 0.4, &mut out);
+        v.handle(Input::Forget { id: "alice".into() }, w(0.4), &mut out);
         assert_eq!(out, vec![Event::Forgotten { id: "alice".into(), existed: false }]);
     }
 
@@ -768,9 +481,21 @@ mod tests {
     fn bad_frames_are_refused() {
         let mut v = vision(gallery_with(&[]), VisionConfig::default());
         let mut out = Vec::new();
-        v.handle(Input::Frame { camera: Camera::Right, stamp: 1.0, image: RgbImage::new(0, 0) }, 0.0, &mut out);
-        v.handle(Input::Frame { camera: Camera::Right, stamp: 1.0, image: RgbImage::new(4000, 10) }, 0.0, &mut out);
-        v.handle(Input::Frame { camera: Camera::Right, stamp: f64::NAN, image: RgbImage::new(64, 64) }, 0.0, &mut out);
+        v.handle(
+            Input::Frame { camera: Camera::Right, stamp: RosTime::from_secs(1.0), image: RgbImage::new(0, 0) },
+            w(0.0),
+            &mut out,
+        );
+        v.handle(
+            Input::Frame { camera: Camera::Right, stamp: RosTime::from_secs(1.0), image: RgbImage::new(4000, 10) },
+            w(0.0),
+            &mut out,
+        );
+        v.handle(
+            Input::Frame { camera: Camera::Right, stamp: RosTime::from_secs(f64::NAN), image: RgbImage::new(64, 64) },
+            w(0.0),
+            &mut out,
+        );
         assert!(matches!(out[0], Event::FrameRefused { reason: FrameRefusal::Empty(0, 0), .. }));
         assert!(matches!(out[1], Event::FrameRefused { reason: FrameRefusal::TooLarge(..), .. }));
         assert!(matches!(out[2], Event::FrameRefused { reason: FrameRefusal::BadStamp(_), .. }));
