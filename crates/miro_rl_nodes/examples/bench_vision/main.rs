@@ -43,20 +43,15 @@
 //! Usage: bench_vision [--ns /vb] [--cycles 40] [--fps 15] [--gap-ms 1500] [--timeout-ms 5000]
 //!        [--id alice] [--images DIR] [--pid PID] [--clk-tck 100]
 
+mod setup;
+
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use miro_rl_nodes::msgs::{miro_rl_msgs, sensor_msgs, std_msgs};
+use miro_rl_nodes::msgs::{miro_rl_msgs, sensor_msgs};
 use miro_vision::camera::CameraModel;
-
-#[path = "bench_vision/support.rs"]
-mod support;
-
-use support::{
-    cpu_ticks, fail, memory, opts, pct, print_pi_estimate, render_frames, track_check, CpuWindow, Onset, Status,
-    SHOW_BLANK,
-};
+use setup::*;
 
 fn main() {
     let o = opts();
@@ -162,50 +157,13 @@ fn main() {
     let running = Arc::new(AtomicBool::new(true));
     let published = Arc::new(AtomicU64::new(0));
     let (onset_tx, onset_rx) = mpsc::channel::<Onset>();
-    let publisher = {
-        let (show, cycle, running, published, frames) =
-            (show.clone(), cycle.clone(), running.clone(), published.clone(), frames.clone());
-        let period = Duration::from_secs_f64(1.0 / o.fps);
-        std::thread::spawn(move || {
-            let mut next = Instant::now();
-            let mut reported = u64::MAX;
-            while running.load(Ordering::SeqCst) {
-                // Stamped before `show` is read: a frame stamped after a switch shows what was switched to.
-                let stamp = rosrust::now();
-                let c = cycle.load(Ordering::SeqCst);
-                let what = show.load(Ordering::SeqCst);
-                let t0 = Instant::now();
-                for (k, cam) in cams.iter().enumerate() {
-                    let data = if what == SHOW_BLANK {
-                        frames.blank[k].clone()
-                    } else {
-                        frames.face[(what / 16) as usize][(what % 16) as usize][k].clone()
-                    };
-                    let _ = cam.send(sensor_msgs::CompressedImage {
-                        header: std_msgs::Header {
-                            seq: 0,
-                            stamp,
-                            frame_id: ["head_caml_optical", "head_camr_optical"][k].into(),
-                        },
-                        format: "jpeg".into(),
-                        data,
-                    });
-                    published.fetch_add(1, Ordering::SeqCst);
-                }
-                if what != SHOW_BLANK && reported != c {
-                    reported = c;
-                    let _ = onset_tx.send((c, t0, stamp.nanos()));
-                }
-                next += period;
-                let now = Instant::now();
-                if next > now {
-                    std::thread::sleep(next - now);
-                } else {
-                    next = now;
-                }
-            }
-        })
-    };
+    let publisher = spawn_publisher(
+        cams,
+        frames.clone(),
+        o.fps,
+        Shows { show: show.clone(), cycle: cycle.clone(), running: running.clone(), published: published.clone() },
+        onset_tx,
+    );
 
     let run_cpu = o.pid.and_then(CpuWindow::start);
     let run_start = Instant::now();
@@ -433,6 +391,25 @@ fn main() {
             face_cpu.1, gap_cpu.1
         );
     }
+    // Pi 3B+: each stage ~10-20x. A new face is named after confirm_votes = 2 recognitions of one
+    // camera's track; the worker alternates the cameras, so ~3 face frames (L, R, L), plus up to one
+    // frame already under way when the face appears.
     let f = if o.pid.is_some() { face_ms } else { status1.frame_ms as f64 };
-    print_pi_estimate(f, gap_ms, o.fps);
+    println!(
+        "Pi 3B+ (expected, not measured; 10-20x slower per stage): a frame with a new face ~{:.2}-{:.2} s, one \
+         without ~{:.0}-{:.0} ms, so it looks at ~{:.1}-{:.1} of the {} frames/s sent; it keeps up by taking only \
+         the newest frame per camera (older ones dropped, never queued, so latency does not build up), at most \
+         ~max_rate per camera, detecting at 320 px wide and recognising per track (new or unconfirmed tracks, \
+         confirmed ones every 3 s, at most 2 a frame), not per face per frame: a new face reaches `person` after \
+         ~3-4 such frames, ~{:.1}-{:.1} s",
+        f * 10.0 / 1e3,
+        f * 20.0 / 1e3,
+        gap_ms * 10.0,
+        gap_ms * 20.0,
+        1000.0 / (gap_ms.max(0.1) * 20.0),
+        1000.0 / (gap_ms.max(0.1) * 10.0),
+        2.0 * o.fps,
+        3.0 * f * 10.0 / 1e3,
+        4.0 * f * 20.0 / 1e3
+    );
 }

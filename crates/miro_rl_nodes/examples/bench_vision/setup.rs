@@ -1,9 +1,12 @@
-//! bench_vision's options and its parts that are not the run: the frames it shows (rendered once),
-//! the vision node's /proc figures, percentiles.
+//! The bench's options, the /proc readings, the frames it renders and the publisher that sends
+//! them (see `main.rs` for what is measured).
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
+use miro_rl_nodes::msgs::{sensor_msgs, std_msgs};
 use miro_rl_store::photo::load_photo;
 use miro_vision::camera::CameraModel;
 use miro_vision::frame::encode_jpeg;
@@ -13,78 +16,78 @@ use miro_vision::synth::{render, Background};
 /// End-to-end face-to-person latency, CPU and memory of the vision node (see the file's docs).
 #[derive(Debug, clap::Parser)]
 #[command(name = "bench_vision")]
-pub(crate) struct Opts {
+pub struct Opts {
     /// Namespace the vision node runs in.
     #[arg(long, default_value = "/vb", value_parser = |s: &str| Ok::<_, String>(s.trim_end_matches('/').to_string()))]
-    pub(crate) ns: String,
+    pub ns: String,
     /// Timed cycles (no face, then the face until the person message).
     #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u64).range(1..))]
-    pub(crate) cycles: u64,
+    pub cycles: u64,
     /// Frames a second per camera.
     #[arg(long, default_value_t = 15.0)]
-    pub(crate) fps: f64,
+    pub fps: f64,
     /// Frames without a face before each face, ms (more than the tracks' lost_after).
     #[arg(long = "gap-ms", default_value = "1500", value_parser = millis)]
-    pub(crate) gap: Duration,
+    pub gap: Duration,
     /// A face with no person message this long is a miss, ms.
     #[arg(long = "timeout-ms", default_value = "5000", value_parser = millis)]
-    pub(crate) timeout: Duration,
+    pub timeout: Duration,
     /// The enrolled person the photos show.
     #[arg(long, default_value = "alice")]
-    pub(crate) id: String,
+    pub id: String,
     /// Folder with obama2.jpg and obama3.jpg (default: $MIRO_RL_TEST_IMAGES).
     #[arg(long)]
-    pub(crate) images: Option<PathBuf>,
+    pub images: Option<PathBuf>,
     /// Photos shown (in turn, one per cycle), in --images.
     /// (obama3.jpg's face is an eighth of its photo's height: at 0.55 m and 0.4 m about 31 px at
     /// 640x360, under the detector's 40 px at detect_width 320, so it is never found there.)
     #[arg(long, default_values_t = ["obama2.jpg".to_string()])]
-    pub(crate) photo: Vec<String>,
+    pub photo: Vec<String>,
     #[arg(long, default_value_t = 640)]
-    pub(crate) width: u32,
+    pub width: u32,
     #[arg(long, default_value_t = 360)]
-    pub(crate) height: u32,
+    pub height: u32,
     /// m from the camera to the photo.
     #[arg(long, default_value_t = 0.4)]
-    pub(crate) distance: f64,
+    pub distance: f64,
     /// m the whole photo spans.
     #[arg(long = "photo-height", default_value_t = 0.55)]
-    pub(crate) photo_height: f64,
+    pub photo_height: f64,
     #[arg(long, default_value_t = 80)]
-    pub(crate) jpeg_quality: u8,
+    pub jpeg_quality: u8,
     /// The vision node's pid, for /proc figures.
     #[arg(long)]
-    pub(crate) pid: Option<u32>,
+    pub pid: Option<u32>,
     /// Clock ticks a second of /proc/<pid>/stat (getconf CLK_TCK).
     #[arg(long = "clk-tck", default_value_t = 100)]
-    pub(crate) clk_tck: u64,
+    pub clk_tck: u64,
     /// Seconds of idle CPU measurement before frames flow.
     #[arg(long = "idle-s", default_value_t = 5.0)]
-    pub(crate) idle_s: f64,
+    pub idle_s: f64,
 }
 
-fn millis(s: &str) -> Result<Duration, String> {
+pub fn millis(s: &str) -> Result<Duration, String> {
     s.parse::<u64>().map(Duration::from_millis).map_err(|e| format!("{s:?}: {e}"))
 }
 
 /// The options; ROS remappings (`name:=value`) on the command line are left to rosrust.
-pub(crate) fn opts() -> Opts {
+pub fn opts() -> Opts {
     <Opts as clap::Parser>::parse_from(std::env::args().filter(|a| !a.contains(":=")))
 }
 
-pub(crate) fn fail(text: impl std::fmt::Display) -> ! {
+pub fn fail(text: impl std::fmt::Display) -> ! {
     eprintln!("bench_vision: {text}");
     std::process::exit(1);
 }
 
 /// Nearest-rank percentile of sorted values.
-pub(crate) fn pct(sorted: &[f64], p: f64) -> f64 {
+pub fn pct(sorted: &[f64], p: f64) -> f64 {
     let rank = ((p / 100.0) * sorted.len() as f64).ceil().max(1.0) as usize;
     sorted[rank.min(sorted.len()) - 1]
 }
 
 /// utime + stime of a process, in clock ticks.
-pub(crate) fn cpu_ticks(pid: u32) -> Option<u64> {
+pub fn cpu_ticks(pid: u32) -> Option<u64> {
     let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     // Fields after the command name (which may contain spaces), from field 3 (state) on.
     let rest = &stat[stat.rfind(')')? + 2..];
@@ -93,7 +96,7 @@ pub(crate) fn cpu_ticks(pid: u32) -> Option<u64> {
 }
 
 /// (VmRSS, VmHWM) in MB (10^6 bytes).
-pub(crate) fn memory(pid: u32) -> Option<(f64, f64)> {
+pub fn memory(pid: u32) -> Option<(f64, f64)> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     let kb = |key: &str| {
         status.lines().find(|l| l.starts_with(key)).and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
@@ -102,18 +105,18 @@ pub(crate) fn memory(pid: u32) -> Option<(f64, f64)> {
 }
 
 /// CPU over a window, % of one core.
-pub(crate) struct CpuWindow {
-    pid: u32,
-    ticks: u64,
-    start: Instant,
+pub struct CpuWindow {
+    pub pid: u32,
+    pub ticks: u64,
+    pub start: Instant,
 }
 
 impl CpuWindow {
-    pub(crate) fn start(pid: u32) -> Option<Self> {
+    pub fn start(pid: u32) -> Option<Self> {
         Some(CpuWindow { pid, ticks: cpu_ticks(pid)?, start: Instant::now() })
     }
 
-    pub(crate) fn percent(&self, hz: u64) -> Option<(f64, f64)> {
+    pub fn percent(&self, hz: u64) -> Option<(f64, f64)> {
         let t = cpu_ticks(self.pid)?;
         let secs = self.start.elapsed().as_secs_f64();
         Some(((t - self.ticks) as f64 / hz as f64 / secs * 100.0, secs))
@@ -121,27 +124,27 @@ impl CpuWindow {
 }
 
 /// Pre-rendered frames: `blank[camera]`, `face[photo][position][camera]`.
-pub(crate) struct Frames {
-    pub(crate) blank: [Vec<u8>; 2],
-    pub(crate) face: Vec<Vec<[Vec<u8>; 2]>>,
+pub struct Frames {
+    pub blank: [Vec<u8>; 2],
+    pub face: Vec<Vec<[Vec<u8>; 2]>>,
 }
 
 /// What the main thread asks the publisher to show.
-pub(crate) const SHOW_BLANK: u64 = u64::MAX;
+pub const SHOW_BLANK: u64 = u64::MAX;
 
 /// The first face frame of a cycle as it left: (cycle, monotonic time just before send, stamp ns).
-pub(crate) type Onset = (u64, Instant, i64);
+pub type Onset = (u64, Instant, i64);
 
 #[derive(Clone, Copy)]
-pub(crate) struct Status {
-    pub(crate) at: Instant,
-    pub(crate) frames: u64,
-    pub(crate) processed: u64,
-    pub(crate) recognitions: u64,
-    pub(crate) frame_ms: f32,
+pub struct Status {
+    pub at: Instant,
+    pub frames: u64,
+    pub processed: u64,
+    pub recognitions: u64,
+    pub frame_ms: f32,
 }
 
-pub(crate) fn render_frames(o: &Opts) -> Frames {
+pub fn render_frames(o: &Opts) -> Frames {
     let dir =
         o.images.clone().or_else(|| std::env::var_os("MIRO_RL_TEST_IMAGES").map(PathBuf::from)).unwrap_or_else(|| {
             fail(
@@ -184,12 +187,7 @@ pub(crate) fn render_frames(o: &Opts) -> Frames {
 
 /// Counts a cycle whose face tracks include one of the cycle before (the old track was not lost),
 /// or that has no face track at all.
-pub(crate) fn track_check(
-    tracks: &[(String, u32)],
-    prev: &mut Vec<(String, u32)>,
-    reused: &mut u64,
-    faceless: &mut u64,
-) {
+pub fn track_check(tracks: &[(String, u32)], prev: &mut Vec<(String, u32)>, reused: &mut u64, faceless: &mut u64) {
     if tracks.is_empty() {
         *faceless += 1;
     }
@@ -199,31 +197,67 @@ pub(crate) fn track_check(
     *prev = tracks.to_vec();
 }
 
-fn source_of(e: &dyn std::error::Error) -> String {
+pub fn source_of(e: &dyn std::error::Error) -> String {
     e.source().map(|s| s.to_string()).unwrap_or_default()
 }
 
-/// The last line: what the measured costs of a frame (`f` ms with a new face in view, `gap_ms`
-/// without; `fps` per camera) would be on a Raspberry Pi 3B+.
-pub(crate) fn print_pi_estimate(f: f64, gap_ms: f64, fps: f64) {
-    // Pi 3B+: each stage ~10-20x. A new face is named after confirm_votes = 2 recognitions of one
-    // camera's track; the worker alternates the cameras, so ~3 face frames (L, R, L), plus up to one
-    // frame already under way when the face appears.
-    println!(
-        "Pi 3B+ (expected, not measured; 10-20x slower per stage): a frame with a new face ~{:.2}-{:.2} s, one \
-         without ~{:.0}-{:.0} ms, so it looks at ~{:.1}-{:.1} of the {} frames/s sent; it keeps up by taking only \
-         the newest frame per camera (older ones dropped, never queued, so latency does not build up), at most \
-         ~max_rate per camera, detecting at 320 px wide and recognising per track (new or unconfirmed tracks, \
-         confirmed ones every 3 s, at most 2 a frame), not per face per frame: a new face reaches `person` after \
-         ~3-4 such frames, ~{:.1}-{:.1} s",
-        f * 10.0 / 1e3,
-        f * 20.0 / 1e3,
-        gap_ms * 10.0,
-        gap_ms * 20.0,
-        1000.0 / (gap_ms.max(0.1) * 20.0),
-        1000.0 / (gap_ms.max(0.1) * 10.0),
-        2.0 * fps,
-        3.0 * f * 10.0 / 1e3,
-        4.0 * f * 20.0 / 1e3
-    );
+/// What the main thread tells the publisher: what to show (`SHOW_BLANK` or photo*16+position),
+/// the cycle whose first face frame it reports on its onsets channel, whether to go on, and how
+/// many frames it has sent.
+pub struct Shows {
+    pub show: Arc<AtomicU64>,
+    pub cycle: Arc<AtomicU64>,
+    pub running: Arc<AtomicBool>,
+    pub published: Arc<AtomicU64>,
+}
+
+/// The publisher: both cameras at `fps`, stamped, showing what `shows` says.
+pub fn spawn_publisher(
+    cams: [rosrust::Publisher<sensor_msgs::CompressedImage>; 2],
+    frames: Arc<Frames>,
+    fps: f64,
+    shows: Shows,
+    onset_tx: mpsc::Sender<Onset>,
+) -> std::thread::JoinHandle<()> {
+    let Shows { show, cycle, running, published } = shows;
+    let period = Duration::from_secs_f64(1.0 / fps);
+    std::thread::spawn(move || {
+        let mut next = Instant::now();
+        let mut reported = u64::MAX;
+        while running.load(Ordering::SeqCst) {
+            // Stamped before `show` is read: a frame stamped after a switch shows what was switched to.
+            let stamp = rosrust::now();
+            let c = cycle.load(Ordering::SeqCst);
+            let what = show.load(Ordering::SeqCst);
+            let t0 = Instant::now();
+            for (k, cam) in cams.iter().enumerate() {
+                let data = if what == SHOW_BLANK {
+                    frames.blank[k].clone()
+                } else {
+                    frames.face[(what / 16) as usize][(what % 16) as usize][k].clone()
+                };
+                let _ = cam.send(sensor_msgs::CompressedImage {
+                    header: std_msgs::Header {
+                        seq: 0,
+                        stamp,
+                        frame_id: ["head_caml_optical", "head_camr_optical"][k].into(),
+                    },
+                    format: "jpeg".into(),
+                    data,
+                });
+                published.fetch_add(1, Ordering::SeqCst);
+            }
+            if what != SHOW_BLANK && reported != c {
+                reported = c;
+                let _ = onset_tx.send((c, t0, stamp.nanos()));
+            }
+            next += period;
+            let now = Instant::now();
+            if next > now {
+                std::thread::sleep(next - now);
+            } else {
+                next = now;
+            }
+        }
+    })
 }
