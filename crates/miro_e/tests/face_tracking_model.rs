@@ -47,7 +47,7 @@ fn run(noise_deg: f64, latency: f64, seed: u64, keep: f64) -> (f64, f64, f64) {
         // Cameras: 15 Hz each, interleaved; the face present from t = 1.
         while (frame_k as f64) / 30.0 <= t + 1e-9 {
             let tc = frame_k as f64 / 30.0;
-            let camera = if frame_k % 2 == 0 { Camera::Left } else { Camera::Right };
+            let camera = if frame_k.is_multiple_of(2) { Camera::Left } else { Camera::Right };
             frame_k += 1;
             if tc < 1.0 || rng.gen::<f64>() > keep {
                 continue;

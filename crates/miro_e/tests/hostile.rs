@@ -205,7 +205,7 @@ proptest! {
         let ball = BallPercept { camera: c, bearing: a, elevation: b, range_m: r, t: ts };
         prop_assert_eq!(
             ball.check().is_ok(),
-            within(a, -PI, PI) && within(b, -PI, PI) && r.map_or(true, |r| within(r, 0.0, 100.0)) && t.is_finite()
+            within(a, -PI, PI) && within(b, -PI, PI) && r.is_none_or(|r| within(r, 0.0, 100.0)) && t.is_finite()
         );
         let face = FacePercept { camera: c, bearing: a, elevation: b, size: s, id, t: ts };
         prop_assert_eq!(face.check().is_ok(), within(a, -PI, PI) && within(b, -PI, PI) && within(s, 0.0, 1.0) && t.is_finite());
@@ -224,7 +224,7 @@ proptest! {
         let range = f64::from(a as f32);
         prop_assert_eq!(sonar.check().is_ok(), !range.is_nan() && range >= 0.0 && t.is_finite());
         if sonar.check().is_ok() {
-            prop_assert!(sonar.obstacle().map_or(true, |o| o > 0.0 && o <= 1.0));
+            prop_assert!(sonar.obstacle().is_none_or(|o| o > 0.0 && o <= 1.0));
         }
         for e in [ball.check().err(), sound.check().err(), odom.check().err(), cliff.check().err(), sonar.check().err()]
             .into_iter()

@@ -40,9 +40,9 @@ impl Ticks {
     pub fn tick(&mut self) -> Due {
         self.tick += 1;
         Due {
-            person: self.tick % self.person_every == 0,
-            ball: self.tick % self.ball_every == 0,
-            summary: self.tick % self.summary_every == 0,
+            person: self.tick.is_multiple_of(self.person_every),
+            ball: self.tick.is_multiple_of(self.ball_every),
+            summary: self.tick.is_multiple_of(self.summary_every),
         }
     }
 

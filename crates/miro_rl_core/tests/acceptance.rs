@@ -150,7 +150,7 @@ fn engagement_learns_each_personas_preferences() {
             let all = MotionState::ALL
                 .iter()
                 .filter(|s| last.visits[**s as usize] > 0)
-                .all(|s| persona.likes.get(s).map_or(true, |a| last.probabilities[*s as usize][*a as usize] > 0.6));
+                .all(|s| persona.likes.get(s).is_none_or(|a| last.probabilities[*s as usize][*a as usize] > 0.6));
             ok += all as u32;
         }
         println!("{}: preferred action above 0.6 in every visited state after {ENGAGEMENT_EPISODES} episodes for {ok}/{seeds} seeds", persona.name);

@@ -176,7 +176,7 @@ fn kill_loop<T: rosrust::Message>(
                 // publisher queue (the status goes out on a thread; the save is synchronous).
                 None => f.unmatched += 1,
             }
-            if first.as_ref().map_or(true, |(at, _)| *at > t_kill) {
+            if first.as_ref().is_none_or(|(at, _)| *at > t_kill) {
                 f.before_first_status += 1;
             }
             if let (Some(pk), Some((at, _))) = (prev_kill, &first) {
@@ -220,8 +220,8 @@ fn learners_come_back_from_kill_9() {
     let feeder = std::thread::spawn(move || {
         let mut i = 0u64;
         while !*q2.lock().unwrap() {
-            let _ = volts.send(std_msgs::Float32 { data: if i % 2 == 0 { 5.3 } else { 4.5 } });
-            if i % 20 == 0 {
+            let _ = volts.send(std_msgs::Float32 { data: if i.is_multiple_of(2) { 5.3 } else { 4.5 } });
+            if i.is_multiple_of(20) {
                 let _ = person.send(miro_rl_msgs::Person { id: "alice".into(), confidence: 0.9, ..Default::default() });
             }
             if i % 60 == 30 {

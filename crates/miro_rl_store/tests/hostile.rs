@@ -171,8 +171,8 @@ proptest! {
                 prop_assert_eq!(&file.actions, &actions);
                 prop_assert_eq!((table.n_states(), table.n_actions()), (states.len(), actions.len()));
                 prop_assert!(table.is_finite());
-                prop_assert!(file.temperature.map_or(true, |t| t.is_finite() && t > 0.0));
-                prop_assert!(file.epsilon.map_or(true, |e| e.is_finite() && e >= 0.0));
+                prop_assert!(file.temperature.is_none_or(|t| t.is_finite() && t > 0.0));
+                prop_assert!(file.epsilon.is_none_or(|e| e.is_finite() && e >= 0.0));
             }
             Err(e) => {
                 let shown = e.to_string();

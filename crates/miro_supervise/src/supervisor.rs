@@ -173,8 +173,7 @@ pub fn supervise(name: &str, master_uri: &str) -> i32 {
             next_poll = Instant::now() + period;
             let obs = s.master.observe(s.watch.worker_uri(), s.worker.as_ref().map(Worker::pid));
             let unreachable = obs == crate::Observation::Unreachable;
-            if unreachable && s.worker.is_none() && waiting_said.map_or(true, |t| t.elapsed() > Duration::from_secs(10))
-            {
+            if unreachable && s.worker.is_none() && waiting_said.is_none_or(|t| t.elapsed() > Duration::from_secs(10)) {
                 s.log(&format!("waiting for the master at {master_uri}"));
                 waiting_said = Some(Instant::now());
             }

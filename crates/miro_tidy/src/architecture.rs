@@ -17,7 +17,7 @@ pub fn unmentioned<'a>(map: &str, crates: &'a [String]) -> Vec<&'a str> {
             let needle = format!("crates/{c}");
             // `crates/miro_e` must not count as a mention because `crates/miro_e_extra` is there.
             !map.match_indices(&needle).any(|(i, _)| {
-                map[i + needle.len()..].chars().next().map_or(true, |ch| !(ch.is_alphanumeric() || ch == '_'))
+                map[i + needle.len()..].chars().next().is_none_or(|ch| !(ch.is_alphanumeric() || ch == '_'))
             })
         })
         .map(String::as_str)

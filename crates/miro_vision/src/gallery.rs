@@ -263,7 +263,7 @@ impl Gallery {
         for (id, embs) in &self.persons {
             for g in embs {
                 let d = e.distance(g, self.metric);
-                if best.map_or(true, |(_, b)| d < b) {
+                if best.is_none_or(|(_, b)| d < b) {
                     best = Some((id.as_str(), d));
                 }
             }

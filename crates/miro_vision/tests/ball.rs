@@ -54,7 +54,7 @@ fn sweep_of_positions_and_sizes() {
                         balls: vec![BallPlacement::blue([x, y], r)],
                         ..Scene::new(w, h)
                     };
-                    let img = through_jpeg(&scene, if seed % 2 == 0 { 80 } else { 60 });
+                    let img = through_jpeg(&scene, if seed.is_multiple_of(2) { 80 } else { 60 });
                     let what = format!("{w}x{h} r={r} at ({x}, {y})");
                     let s = check(det.detect(&img), [x, y], r, &what);
                     if (s.radius - r).abs() / r > 0.05 || (s.centre[0] - x).hypot(s.centre[1] - y) > 1.0 {

@@ -109,7 +109,7 @@ impl Rig {
         if self.feed[Stream::Sonar as usize] {
             self.handle(Input::Sonar(self.sim.sonar(t)));
         }
-        if self.tick % self.camera_every == 0 {
+        if self.tick.is_multiple_of(self.camera_every) {
             let ts = t + self.stamp_offset;
             if let Some(b) = self.sim.ball_percept(ts, &mut self.rng) {
                 self.send(Input::Ball(b));

@@ -189,7 +189,7 @@ fn locate(path: &Path, config: Option<&Path>, json: bool, io: &mut Io<'_>) -> Re
     let mut hearing = Hearing::new(cfg);
     let mut events = Vec::new();
     let mut found = Vec::new();
-    for (k, b) in blocks.iter().chain(std::iter::repeat(&silence).take(tail)).enumerate() {
+    for (k, b) in blocks.iter().chain(std::iter::repeat_n(&silence, tail)).enumerate() {
         events.clear();
         hearing.handle(Input::Mics(b), RosTime::from_secs((k + 1) as f64 * miro_hearing::BLOCK_SECONDS), &mut events);
         for e in &events {

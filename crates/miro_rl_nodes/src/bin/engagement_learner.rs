@@ -119,7 +119,7 @@ impl Node {
             let tick = self.learner.deadline().map(|d| d + TICK_AFTER).filter(|d| *d <= watermark);
             let input = self.inbox.next_stamp().filter(|t| *t <= watermark);
             match (tick, input) {
-                (Some(d), i) if i.map_or(true, |t| d < t) => {
+                (Some(d), i) if i.is_none_or(|t| d < t) => {
                     let before = self.learner.deadline();
                     self.handle_at(Input::Tick, d);
                     if self.learner.deadline() == before {

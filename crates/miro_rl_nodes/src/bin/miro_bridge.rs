@@ -209,7 +209,7 @@ fn start() -> Result<(), StartError> {
     while rosrust::is_ok() {
         rate.sleep();
         tick += 1;
-        node.lock().tick(tick % motion_every == 0, tick % status_every == 0);
+        node.lock().tick(tick.is_multiple_of(motion_every), tick.is_multiple_of(status_every));
     }
     // Leave the robot standing still.
     node.lock().out.control.cmd_vel.send(bridge::twist(0.0, 0.0, ros_time()));

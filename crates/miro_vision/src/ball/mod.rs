@@ -112,7 +112,7 @@ impl BallDetector {
         let mut best: Option<BallSighting> = None;
         for blob in &mask::blobs(&m, min_area) {
             let Some(found) = self.judge(img, blob, scale) else { continue };
-            if best.map_or(true, |b| found.radius > b.radius) {
+            if best.is_none_or(|b| found.radius > b.radius) {
                 best = Some(found);
             }
         }

@@ -69,7 +69,7 @@ pub(super) fn refine_rim(img: &RgbImage, centre: [f64; 2], r: f64, c: &BallConfi
             let (t0, t1) = (t(&prof[i]), t(&prof[i + 1]));
             if t0 >= 0.5 && t1 < 0.5 {
                 let s = r - d_in + (i as f64 + (t0 - 0.5) / (t0 - t1)) * step;
-                if best.map_or(true, |b| (s - r).abs() < (b - r).abs()) {
+                if best.is_none_or(|b| (s - r).abs() < (b - r).abs()) {
                     best = Some(s);
                 }
             }

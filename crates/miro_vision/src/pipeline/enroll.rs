@@ -57,7 +57,7 @@ impl<E: FaceEncoder, D: FaceDetect> Vision<E, D> {
             return None;
         }
         let due = e.samples.len() < self.cfg.enroll.max_samples
-            && e.last_sample.map_or(true, |t| now - t >= self.cfg.enroll.sample_interval);
+            && e.last_sample.is_none_or(|t| now - t >= self.cfg.enroll.sample_interval);
         if detections.len() != 1 || !due {
             return None;
         }
