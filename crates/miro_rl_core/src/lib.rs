@@ -9,6 +9,7 @@
 //! - [`table_file`]: the YAML form of a learned table.
 //! - [`vocab`]: the learners' words that cross topics, with one parse and one format each.
 //! - [`freshness`]: the age of every input a node depends on; stale, recovered.
+//! - [`reorder`]: inputs from several topics in stamp order, merged with a learner's deadlines.
 //! - [`config`]: config errors that name their key.
 //! - [`error`]: how an error is printed with its causes.
 //! - [`time`]: the two clocks, robot (ROS) time and wall time, as two types.
@@ -21,6 +22,7 @@ pub mod freshness;
 pub mod persona;
 pub mod policy;
 pub mod qtable;
+pub mod reorder;
 pub mod table_file;
 pub mod time;
 pub mod vocab;

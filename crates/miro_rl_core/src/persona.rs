@@ -163,7 +163,7 @@ pub fn simulate<R: Rng + ?Sized>(
     let mut user = SyntheticUser::new(persona.clone());
     let mut records = Vec::with_capacity(episodes as usize);
     let mut out = Vec::new();
-    let mut now = 0.0;
+    let mut now = crate::time::RosTime::from_secs(0.0);
     for episode in 1..=episodes {
         user.begin_episode(rng);
         let mut visits = [0u32; N_STATES];

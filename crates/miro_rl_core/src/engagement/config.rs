@@ -6,16 +6,22 @@ use super::person::validate_person_id;
 use crate::config::{check_range, join, ConfigError, Validate};
 
 /// What happens when the recognised face is not a registered person. (De)serialised as a plain
-/// string, which every param source (YAML, the ROS parameter server) can carry.
+/// string, which every param source (YAML, the ROS parameter server) can carry. A *stranger* is
+/// a face the recogniser matched to no one enrolled ([`GUEST`]); a named person without a table
+/// (enrolled in the gallery but not in `persons`) is no stranger, and never learns into the
+/// guest table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, strum::EnumString, strum::IntoStaticStr)]
 #[serde(try_from = "String", into = "&'static str")]
 #[strum(serialize_all = "snake_case")]
 pub enum UnknownPerson {
-    /// Engage with the shared guest table ([`GUEST`]); no registered person's table is touched.
+    /// A stranger engages the shared guest table ([`GUEST`]); a named person without a table
+    /// gets a fresh one of their own. No registered person's table is touched by a stranger.
     Guest,
-    /// Do not engage at all.
+    /// Neither strangers nor named persons without a table are engaged.
     Ignore,
-    /// Register the newcomer: a fresh table of their own.
+    /// Everyone gets a table of their own: a named person under their id, a stranger under the
+    /// first free `stranger-<n>` (each episode with a stranger is a new one: the recogniser
+    /// cannot tell strangers apart).
     Register,
 }
 
@@ -70,7 +76,9 @@ impl Default for EngagementConfig {
             learn_unrewarded_steps: false,
             unknown_person: UnknownPerson::Guest,
             persons: Vec::new(),
-            person_timeout: 1.0,
+            // What config/engagement.yaml (and so every launch file) has always run with; the
+            // code said 1 s, which only a config without the key got.
+            person_timeout: 5.0,
         }
     }
 }

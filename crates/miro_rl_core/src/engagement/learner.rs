@@ -9,6 +9,7 @@ use super::config::{EngagementConfig, UnknownPerson, GUEST};
 use super::person::{validate_person_id, PersonIdError, PersonModel};
 use super::{EngageAction, MotionState, N_ACTIONS};
 use crate::policy::Softmax;
+use crate::time::{Clocked, RosTime};
 
 /// What the learner is told.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,7 +76,7 @@ pub enum Event {
 struct Pending {
     state: MotionState,
     action: EngageAction,
-    started_at: f64,
+    started_at: RosTime,
 }
 
 /// The episode under way.
@@ -89,7 +90,7 @@ pub struct Episode {
     pub steps: u32,
     pub total_reward: f64,
     /// When the person was last seen.
-    pub last_seen: f64,
+    pub last_seen: RosTime,
     pending: Option<Pending>,
 }
 
@@ -110,7 +111,13 @@ pub struct EngagementLearner {
     last_person: Option<String>,
     paused: bool,
     frozen: bool,
+    /// The learner's time: the latest input time handed to it (it never goes back).
+    clock: Option<RosTime>,
 }
+
+/// The name a stranger (a face the recogniser matched to no one, [`GUEST`]) is registered
+/// under with [`UnknownPerson::Register`]: `stranger-1`, `stranger-2`, ... (the first free one).
+pub const STRANGER_PREFIX: &str = "stranger-";
 
 impl EngagementLearner {
     /// A learner with a fresh table for every registered person (and the guest table when used).
@@ -122,7 +129,7 @@ impl EngagementLearner {
         if cfg.unknown_person == UnknownPerson::Guest {
             persons.insert(GUEST.to_string(), PersonModel::new(&cfg));
         }
-        EngagementLearner { cfg, persons, episode: None, last_person: None, paused: false, frozen: false }
+        EngagementLearner { cfg, persons, episode: None, last_person: None, paused: false, frozen: false, clock: None }
     }
 
     pub fn config(&self) -> &EngagementConfig {
@@ -188,32 +195,49 @@ impl EngagementLearner {
         self.frozen = frozen;
     }
 
-    /// Which table a recognised id engages, or `None` when it is not engaged at all.
+    /// Which table a recognised id engages, or `None` when it is not engaged at all. A person
+    /// with a table engages it. A stranger ([`GUEST`]) follows `unknown_person`: the shared guest
+    /// table, nothing, or a table of their own under the first free [`STRANGER_PREFIX`] name. A
+    /// named person without a table (enrolled, but not in `persons`) is no stranger: they get a
+    /// table of their own, except under `ignore`; they never learn into the guest table.
     fn table_for(&mut self, id: &str) -> Option<String> {
         if self.persons.contains_key(id) && id != GUEST {
             return Some(id.to_string());
         }
-        match self.cfg.unknown_person {
-            UnknownPerson::Guest => Some(GUEST.to_string()),
-            UnknownPerson::Ignore => None,
-            UnknownPerson::Register => self.register(id).ok().map(|_| id.to_string()),
+        match (self.cfg.unknown_person, id == GUEST) {
+            (UnknownPerson::Ignore, _) => None,
+            (UnknownPerson::Guest, true) => Some(GUEST.to_string()),
+            (UnknownPerson::Register, true) => {
+                let free = (1..).map(|n| format!("{STRANGER_PREFIX}{n}")).find(|n| !self.persons.contains_key(n))?;
+                self.register(&free).ok().map(|_| free)
+            }
+            (UnknownPerson::Guest | UnknownPerson::Register, false) => self.register(id).ok().map(|_| id.to_string()),
         }
     }
 
-    /// Handles one input at time `now`: first ends the episode if its person has not been seen
-    /// for `person_timeout`, then takes the input, then advances: closes a step whose reward
-    /// window has passed, and chooses the next action when none is under way. An input at a time
+    /// Handles one input that happened at `now` (ROS time): first ends the episode if its person
+    /// has not been seen for `person_timeout`, then takes the input, then advances: closes a step
+    /// whose reward window has passed, and chooses the next action when none is under way. The
+    /// learner's own time never goes back: an input older than one already handled (a late one)
+    /// is handled at the latest time seen, except that a head pat rewards only the step it fell
+    /// in (a late pat from before the step under way began rewards nothing). An input at a time
     /// that is not a finite number is refused: nothing changes, nothing is learned.
-    pub fn handle<R: Rng + ?Sized>(&mut self, input: Input, now: f64, rng: &mut R, out: &mut Vec<Event>) {
-        if !now.is_finite() {
+    pub fn handle<R: Rng + ?Sized>(&mut self, input: Input, now: RosTime, rng: &mut R, out: &mut Vec<Event>) {
+        if !now.secs().is_finite() {
             return;
         }
+        let at = now;
+        let now = match self.clock {
+            Some(c) if c > now => c,
+            _ => now,
+        };
+        self.clock = Some(now);
         if self.episode.as_ref().is_some_and(|e| now > e.last_seen + self.cfg.person_timeout) {
             self.end_episode(EndReason::PersonLost, out);
         }
         match input {
             Input::PersonSeen(id) => match &mut self.episode {
-                Some(e) if e.seen_as == id => e.last_seen = e.last_seen.max(now),
+                Some(e) if e.seen_as == id => e.last_seen = if now > e.last_seen { now } else { e.last_seen },
                 Some(_) => {}
                 // `_guest` is a recogniser's word for a face that matches no one enrolled.
                 None if !self.paused && (id == GUEST || validate_person_id(&id).is_ok()) => {
@@ -244,7 +268,7 @@ impl EngagementLearner {
                     .episode
                     .as_ref()
                     .and_then(|e| e.pending.as_ref())
-                    .is_some_and(|p| now >= p.started_at && now - p.started_at <= window);
+                    .is_some_and(|p| at >= p.started_at && at - p.started_at <= window);
                 if in_window && !self.paused {
                     self.complete_step(true, out);
                 }
@@ -279,19 +303,19 @@ impl EngagementLearner {
     /// The next time at which the learner acts with no input: the step under way times out
     /// unrewarded, or the episode's person counts as gone. Past it, call [`Self::handle`] with
     /// [`Input::Tick`]; `None`: nothing is pending (wait for input).
-    pub fn deadline(&self) -> Option<f64> {
+    pub fn deadline(&self) -> Option<RosTime> {
         let e = self.episode.as_ref()?;
         let lost = e.last_seen + self.cfg.person_timeout;
-        Some(self.step_deadline().map_or(lost, |d| d.min(lost)))
+        Some(self.step_deadline().map_or(lost, |d| d.earliest(lost)))
     }
 
     /// Time at which the step under way times out unrewarded, if one is.
-    pub fn step_deadline(&self) -> Option<f64> {
+    pub fn step_deadline(&self) -> Option<RosTime> {
         let p = self.episode.as_ref()?.pending.as_ref()?;
         Some(p.started_at + self.cfg.action_duration + self.cfg.reward_window)
     }
 
-    fn advance<R: Rng + ?Sized>(&mut self, now: f64, rng: &mut R, out: &mut Vec<Event>) {
+    fn advance<R: Rng + ?Sized>(&mut self, now: RosTime, rng: &mut R, out: &mut Vec<Event>) {
         if self.paused || self.episode.is_none() {
             return;
         }

@@ -2,7 +2,8 @@
 //! the robot's motion state, actions track a ball / respond to sound / detect a face.
 //!
 //! [`EngagementLearner`] is a state machine. The caller feeds it [`Input`]s with the time they
-//! happened (seconds on any monotonic clock) and an RNG; it answers with [`Event`]s, and says by
+//! happened (robot time, [`crate::time::RosTime`]: a replay of a trial gives the same times) and
+//! an RNG; it answers with [`Event`]s, and says by
 //! [`EngagementLearner::deadline`] when it next wants to be woken. It never reads a clock
 //! itself, so the ROS node, the CLI simulation and the tests drive the same code.
 //!
@@ -19,7 +20,7 @@ mod tests;
 /// The engagement level's words (defined in [`crate::vocab`]).
 pub use crate::vocab::{EngageAction, MotionState};
 pub use config::{EngagementConfig, EngagementFile, UnknownPerson, GUEST};
-pub use learner::{EndReason, EngagementLearner, Episode, Event, Input};
+pub use learner::{EndReason, EngagementLearner, Episode, Event, Input, STRANGER_PREFIX};
 pub use person::{validate_person_id, PersonIdError, PersonModel};
 
 /// What an energy decision tells the engagement level: go to dock pauses it, play resumes it.
