@@ -17,10 +17,10 @@ import time
 
 import rospy
 from miro2_msg.msg import BatteryState
-from miro_rl_msgs.msg import (AudioLevel, BehaviourStatus, EnergyDecision, EnergyStatus, EngagementAction,
+from miro_rl_msgs.msg import (AudioLevel, BatteryVoltage, BehaviourStatus, EnergyDecision, EnergyStatus, EngagementAction,
                               EngagementStatus, MotionState, Person, TouchEvent, VisionStatus)
 from sensor_msgs.msg import CompressedImage
-from std_msgs.msg import Float32, String, UInt16
+from std_msgs.msg import String, UInt16
 
 KEEP = 8  # arrival times kept per topic
 
@@ -83,7 +83,7 @@ def main():
         "energy/decision": Watch(ns + "energy/decision", EnergyDecision, lambda m, o, t: {"action": m.action}),
         "engagement/status": Watch(ns + "engagement/status", EngagementStatus, engagement_fields),
         "engagement/action": Watch(ns + "engagement/action", EngagementAction, lambda m, o, t: {"seq": m.seq}),
-        "battery_voltage": Watch(ns + "battery_voltage", Float32),
+        "battery_voltage": Watch(ns + "battery_voltage", BatteryVoltage),
         "motion_state": Watch(ns + "motion_state", MotionState,
                               lambda m, o, t: {"behaviour": m.behaviour, "energy_mode": m.energy_mode}),
         "behaviour/status": Watch(ns + "behaviour/status", BehaviourStatus, lambda m, o, t: {"rejected": m.rejected}),
@@ -100,7 +100,7 @@ def main():
         w["sensors/caml/compressed"] = Watch(ns + "sensors/caml/compressed", rospy.AnyMsg)
 
     pubs = {
-        "voltage": rospy.Publisher(ns + "battery_voltage", Float32, queue_size=200),
+        "voltage": rospy.Publisher(ns + "battery_voltage", BatteryVoltage, queue_size=200),
         "battery": rospy.Publisher(ns + "sensors/battery", BatteryState, queue_size=200),
         "head": rospy.Publisher(ns + "sensors/touch_head", UInt16, queue_size=200),
         "person": rospy.Publisher(ns + "person", Person, queue_size=200),
@@ -138,7 +138,7 @@ def main():
         """Sends one burst; returns how many messages went out on connected topics, by topic."""
         sent = {}
         if kind == "voltage":
-            sent["battery_voltage"] = send(pubs["voltage"], [Float32(v) for v in bad_volts for _ in range(10)])
+            sent["battery_voltage"] = send(pubs["voltage"], [BatteryVoltage(voltage=v) for v in bad_volts for _ in range(10)])
             sent["sensors/battery"] = send(pubs["battery"], [BatteryState(voltage=v) for v in bad_volts for _ in range(5)])
         elif kind == "touch":
             # Undefined bits (0xC000 and up), then a 1 kHz flood of pats for 1 s; the bridge debounces.

@@ -18,7 +18,7 @@ import rospy
 import rostest
 import yaml
 from miro2_msg.msg import BatteryState
-from miro_rl_msgs.msg import BehaviourStatus, EnergyDecision, EnergyStatus, EngagementStatus, Person, TouchEvent
+from miro_rl_msgs.msg import BatteryVoltage, BehaviourStatus, EnergyDecision, EnergyStatus, EngagementStatus, Person, TouchEvent
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray, String, UInt16, UInt32MultiArray
 
@@ -34,8 +34,8 @@ class BadInput(unittest.TestCase):
         cls.decision = Latest("energy/decision", EnergyDecision)
         cls.engagement = Latest("engagement/status", EngagementStatus)
         cls.touch = Latest("touch", TouchEvent)
-        cls.relayed = Latest("battery_voltage", Float32)
-        cls.voltage = pub("battery_voltage", Float32)
+        cls.relayed = Latest("battery_voltage", BatteryVoltage)
+        cls.voltage = pub("battery_voltage", BatteryVoltage)
         cls.battery = pub("/miro/sensors/battery", BatteryState)
         cls.head = pub("/miro/sensors/touch_head", UInt16)
         cls.person = pub("person", Person)
@@ -46,7 +46,9 @@ class BadInput(unittest.TestCase):
 
     def send_voltage(self, v, n=10):
         for _ in range(n):
-            self.voltage.publish(Float32(v))
+            msg = BatteryVoltage(voltage=v)
+            msg.header.stamp = rospy.Time.now()
+            self.voltage.publish(msg)
             time.sleep(0.01)
 
     @classmethod
@@ -87,7 +89,7 @@ class BadInput(unittest.TestCase):
             self.battery.publish(BatteryState(voltage=5.05))
             time.sleep(0.02)
         self.assertTrue(wait_for(lambda: self.relayed.count > n, 5), "the bridge stopped relaying")
-        self.assertAlmostEqual(self.relayed.msg.data, 5.05, places=3)
+        self.assertAlmostEqual(self.relayed.msg.voltage, 5.05, places=3)
 
     def test_touch_bitmasks(self):
         n = self.touch.count

@@ -4,5 +4,4 @@
 pub mod common;
 pub mod iface;
 pub mod msgs;
-pub mod reorder;
 pub mod supervise;

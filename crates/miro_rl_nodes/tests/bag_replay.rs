@@ -24,7 +24,7 @@
 
 mod faults;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs::{self, File};
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
@@ -32,8 +32,8 @@ use std::process::Child;
 use std::time::{Duration, Instant};
 
 use faults::{merge, poll, signal, st, yaml_value, Core, Env, Node, RawSub};
-use miro_rl_nodes::msgs::miro_rl_msgs::{EnergyDecision, EngagementAction};
-use miro_rl_nodes::supervise::xmlrpc::Value;
+use miro_rl_nodes::msgs::miro_rl_msgs::{EnergyDecision, EnergyStatus, EngagementAction, EngagementStatus};
+use miro_rl_nodes::supervise::xmlrpc::{self, Value};
 
 const MOCK: &str = env!("CARGO_BIN_EXE_mock_miro");
 const BRIDGE: &str = env!("CARGO_BIN_EXE_miro_bridge");
@@ -50,6 +50,10 @@ const TRIAL: Duration = Duration::from_secs(45);
 const TAIL: Duration = Duration::from_secs(7);
 /// The battery: 1200 battery seconds per real second (full to flat in about 18-36 s).
 const TIME_SCALE: f64 = 1200.0;
+/// The learners' `~reorder_window`: how late (in ROS time) an input may arrive after its stamp
+/// and still be taken in stamp order. Generous: this machine may be loaded, and in the replay an
+/// input goes through the recorder and the player before it reaches a learner.
+const REORDER_WINDOW: f64 = 0.5;
 /// What the learners read (relative to `NS`); the recorder takes these and `OUTPUTS`.
 const INPUTS: [&str; 5] = ["battery_voltage", "motion_state", "person", "touch", "energy/decision"];
 const OUTPUTS: [&str; 4] = ["engagement/action", "energy/status", "engagement/status", "behaviour/status"];
@@ -76,6 +80,7 @@ fn learner_params(env: &Env, dir: &Path, seed: i32) {
                 ("seed", Value::Int(seed)),
                 ("save_period", Value::Double(5.0)),
                 ("status_rate", Value::Double(2.0)),
+                ("reorder_window", Value::Double(REORDER_WINDOW)),
             ]),
         ),
     );
@@ -88,6 +93,7 @@ fn learner_params(env: &Env, dir: &Path, seed: i32) {
                 ("data_dir", path(&dir.join("engagement"))),
                 ("seed", Value::Int(seed)),
                 ("save_period", Value::Double(5.0)),
+                ("reorder_window", Value::Double(REORDER_WINDOW)),
             ]),
         ),
     );
@@ -176,6 +182,19 @@ fn registered(env: &Env, node: &str, pubs: &[String], subs: &[String]) -> bool {
     pubs.iter().all(|t| has("pub", t, &me)) && subs.iter().all(|t| has("sub", t, &me))
 }
 
+/// The topics the recorder (roscpp: its slave API has getBusInfo) has an inbound connection on.
+fn recorder_inbound(env: &Env) -> Option<BTreeSet<String>> {
+    let g = env.graph()?;
+    let name = g.keys().find(|n| n.contains("record"))?;
+    let uri = env.call("lookupNode", &[name.as_str().into()]).ok()?;
+    let info = xmlrpc::ros_call(uri.as_str()?, "getBusInfo", &["/bag_test".into()], Duration::from_secs(2)).ok()?;
+    let topics = info.as_array()?.iter().filter_map(|c| {
+        let c = c.as_array()?;
+        (c.get(2)?.as_str()? == "i").then(|| c.get(4)?.as_str().map(String::from))?
+    });
+    Some(topics.collect())
+}
+
 fn connect<T: rosrust::Message + Send + 'static>(env: &Env, topic: &str, caller: &str) -> RawSub<T> {
     poll(Duration::from_secs(30), || {
         let uri = env.publishers(topic).into_iter().next()?;
@@ -256,12 +275,24 @@ fn live(bag: &Path) -> Outcome {
     let dec = connect::<EnergyDecision>(&env, &full("energy/decision"), "/bag_test_decisions");
     let act = connect::<EngagementAction>(&env, &full("engagement/action"), "/bag_test_actions");
 
+    let energy_status = connect::<EnergyStatus>(&env, &full("energy/status"), "/bag_test_energy_status");
+    let engagement_status =
+        connect::<EngagementStatus>(&env, &full("engagement/status"), "/bag_test_engagement_status");
     let mut bridge = Node::start(&env, BRIDGE, NS, "miro_bridge", &[], &[]);
-    poll(Duration::from_secs(60), || {
-        registered(&env, &full("miro_bridge"), &t(&["battery_voltage", "touch", "motion_state"]), &[]).then_some(())
+    let bridge_topics = t(&["battery_voltage", "touch", "motion_state"]);
+    poll(Duration::from_secs(60), || registered(&env, &full("miro_bridge"), &bridge_topics, &[]).then_some(()))
+        .unwrap_or_else(|| panic!("the bridge did not come up within 60 s:\n{}", bridge.log()));
+    // Its subscribers connect: the recorder to all three topics, each learner has taken a
+    // motion state (the bridge reports one every few control ticks).
+    poll(Duration::from_secs(30), || {
+        let recorder = recorder_inbound(&env).is_some_and(|i| bridge_topics.iter().all(|t| i.contains(t)));
+        let battery = energy_status.find(|s| s.motion_state_age.is_finite()).is_some();
+        let engagement = engagement_status.find(|s| s.motion_state_age.is_finite()).is_some();
+        (recorder && battery && engagement).then_some(())
     })
-    .unwrap_or_else(|| panic!("the bridge did not come up within 60 s:\n{}", bridge.log()));
-    std::thread::sleep(Duration::from_millis(1500)); // its subscribers connect
+    .unwrap_or_else(|| {
+        panic!("the recorder and the learners did not connect to the bridge within 30 s:\n{}", record.log())
+    });
     let started = Instant::now();
     let mut mock = Node::start(&env, MOCK, NS, "mock_miro", &[], &[]);
     std::thread::sleep(TRIAL);
@@ -269,7 +300,12 @@ fn live(bag: &Path) -> Outcome {
     mock.interrupt(Duration::from_secs(15));
     std::thread::sleep(TAIL);
     bridge.interrupt(Duration::from_secs(15));
-    std::thread::sleep(Duration::from_secs(1)); // past the learners' reorder window
+    // The recorder has read the bridge's last messages once its connections from the bridge
+    // are gone (it reads to the end of a closed connection before dropping it).
+    poll(Duration::from_secs(20), || {
+        recorder_inbound(&env).filter(|i| bridge_topics.iter().all(|t| !i.contains(t))).map(|_| ())
+    })
+    .unwrap_or_else(|| panic!("the recorder kept its connections from the stopped bridge:\n{}", record.log()));
     record.interrupt(Duration::from_secs(20));
     stop_learners(&mut learners);
     println!("live trial: {:.1} s from the mock's start to the recorder's stop", started.elapsed().as_secs_f64());
@@ -277,7 +313,10 @@ fn live(bag: &Path) -> Outcome {
     outcome(&dec, &act, &data)
 }
 
-fn replay(bag: &Path, seed: i32) -> Outcome {
+/// Replays `bag` into fresh learners seeded `seed`; `expect` is the live outcome's number of
+/// decisions and actions, which the replay is given until a deadline to reach before the
+/// learners stop (they take what is left in their reorder buffers as they stop).
+fn replay(bag: &Path, seed: i32, expect: (usize, usize)) -> Outcome {
     let env = Env::new("bag_replay_replay");
     let _core = Core::start(&env, 0);
     env.set_param("/use_sim_time", Value::Bool(true));
@@ -306,7 +345,10 @@ fn replay(bag: &Path, seed: i32) -> Outcome {
     let limit = TRIAL + TAIL + Duration::from_secs(60);
     assert!(play.wait(limit), "rosbag play failed or took longer than {limit:?}:\n{}", play.log());
     println!("replay: rosbag play took {:.1} s", started.elapsed().as_secs_f64());
-    std::thread::sleep(Duration::from_secs(1));
+    let reached = || dec.msgs.lock().unwrap().len() >= expect.0 && act.msgs.lock().unwrap().len() >= expect.1;
+    if poll(Duration::from_secs(10), || reached().then_some(())).is_none() {
+        println!("replay: fewer decisions or actions than live 10 s after the bag ended (compared below)");
+    }
     stop_learners(&mut learners);
     outcome(&dec, &act, &data)
 }
@@ -318,7 +360,7 @@ fn a_rosbag_replay_gives_the_same_decisions_and_tables() {
     let t0 = Instant::now();
     let live = live(&bag);
     let seed = std::env::var("MIRO_RL_BAG_REPLAY_SEED").ok().map_or(SEED, |s| s.parse().expect("a seed"));
-    let replayed = replay(&bag, seed);
+    let replayed = replay(&bag, seed, (live.decisions.len(), live.actions.len()));
     let bytes = fs::metadata(&bag).map(|m| m.len()).unwrap_or(0);
     println!(
         "live: {} energy decisions ({} go_to_dock), {} engagement actions, {} tables; bag {} kB; {:.1} s in all",

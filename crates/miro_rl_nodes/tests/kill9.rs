@@ -212,7 +212,7 @@ fn learners_come_back_from_kill_9() {
 
     // Feeds: voltages alternating between levels 6 and 2 (every reading a Q-update), alice in
     // view, a head pat every 300 ms.
-    let volts = rosrust::publish::<std_msgs::Float32>("/battery_voltage", 1000).unwrap();
+    let volts = rosrust::publish::<miro_rl_msgs::BatteryVoltage>("/battery_voltage", 1000).unwrap();
     let person = rosrust::publish::<miro_rl_msgs::Person>("/person", 1000).unwrap();
     let touch = rosrust::publish::<miro_rl_msgs::TouchEvent>("/touch", 1000).unwrap();
     let quit = Arc::new(Mutex::new(false));
@@ -220,7 +220,8 @@ fn learners_come_back_from_kill_9() {
     let feeder = std::thread::spawn(move || {
         let mut i = 0u64;
         while !*q2.lock().unwrap() {
-            let _ = volts.send(std_msgs::Float32 { data: if i % 2 == 0 { 5.3 } else { 4.5 } });
+            let header = std_msgs::Header { stamp: rosrust::now(), ..Default::default() };
+            let _ = volts.send(miro_rl_msgs::BatteryVoltage { header, voltage: if i % 2 == 0 { 5.3 } else { 4.5 } });
             if i % 20 == 0 {
                 let _ = person.send(miro_rl_msgs::Person { id: "alice".into(), confidence: 0.9, ..Default::default() });
             }

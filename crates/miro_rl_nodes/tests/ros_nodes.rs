@@ -44,13 +44,14 @@ fn status_q(s: &miro_rl_msgs::EnergyStatus) -> (Vec<f64>, Vec<f64>) {
     (s.q_play.clone(), s.q_dock.clone())
 }
 
-fn volts(v: f32) -> std_msgs::Float32 {
-    std_msgs::Float32 { data: v }
+fn volts(v: f32) -> miro_rl_msgs::BatteryVoltage {
+    let header = std_msgs::Header { stamp: rosrust::now(), ..Default::default() };
+    miro_rl_msgs::BatteryVoltage { header, voltage: v }
 }
 
 /// Alternating levels 6 and 2 (with smoothing 1 and no hysteresis every reading is a new state,
 /// so an online learner makes one Q-update per reading).
-fn alternating(i: u64) -> std_msgs::Float32 {
+fn alternating(i: u64) -> miro_rl_msgs::BatteryVoltage {
     volts(if i % 2 == 0 { 5.3 } else { 4.5 })
 }
 
@@ -71,8 +72,11 @@ fn battery_table_persists_across_restart() {
         let mut a = args(&data, &ONLINE);
         a.extend(["_save_period:=0".to_string(), "_status_rate:=20".to_string()]);
         let status = Inbox::<miro_rl_msgs::EnergyStatus>::subscribe("/energy/status");
-        let feed =
-            Feeder::start(&publisher::<std_msgs::Float32>("/battery_voltage"), Duration::from_millis(20), alternating);
+        let feed = Feeder::start(
+            &publisher::<miro_rl_msgs::BatteryVoltage>("/battery_voltage"),
+            Duration::from_millis(20),
+            alternating,
+        );
         feed.pause();
 
         let mut node = g.node(BATTERY, "battery_learner", &a);
@@ -193,8 +197,11 @@ fn battery_table_survives_kill_9() {
         // Saves up to 100 times a second while it learns from every reading.
         a.extend(["_save_period:=0.01".to_string(), "_status_rate:=100".to_string()]);
         let status = Inbox::<miro_rl_msgs::EnergyStatus>::subscribe("/energy/status");
-        let feed =
-            Feeder::start(&publisher::<std_msgs::Float32>("/battery_voltage"), Duration::from_millis(5), alternating);
+        let feed = Feeder::start(
+            &publisher::<miro_rl_msgs::BatteryVoltage>("/battery_voltage"),
+            Duration::from_millis(5),
+            alternating,
+        );
         feed.pause();
         let mut jitter = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos() as u64;
         let mut previous: Option<(Vec<f64>, Vec<f64>)> = None;
@@ -309,7 +316,7 @@ fn battery_decision_follows_voltage_and_refuses_bad_readings() {
         let data = g.dir.join("data");
         let status = Inbox::<miro_rl_msgs::EnergyStatus>::subscribe("/energy/status");
         let decisions = Inbox::<miro_rl_msgs::EnergyDecision>::subscribe("/energy/decision");
-        let battery = publisher::<std_msgs::Float32>("/battery_voltage");
+        let battery = publisher::<miro_rl_msgs::BatteryVoltage>("/battery_voltage");
         // Default config (config/energy.yaml's voltage map), learning off: the greedy policy.
         let mut node = g.node(BATTERY, "battery_learner", &args(&data, &["_status_rate:=20"]));
         let first = status.wait(T, "the first energy status", |_| true);
@@ -383,7 +390,7 @@ fn refused_params_are_named_and_nothing_is_written() {
                 ENGAGEMENT,
                 "engagement3",
                 &["_engagement:={person_timeout: -2.0}"],
-                "param /engagement3/engagement: key `engagement.person_timeout`: -2 is outside",
+                "param /engagement3/engagement/person_timeout: -2 is outside",
             ),
             (
                 ENGAGEMENT,

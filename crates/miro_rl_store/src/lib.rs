@@ -6,6 +6,7 @@
 //!   a table of the expected kind and labels.
 
 pub mod gallery;
+pub mod persons;
 pub mod photo;
 
 use std::fs::{self, File};
@@ -39,13 +40,22 @@ pub enum StoreError {
     Config { path: PathBuf, source: ConfigError },
     #[error("{}: refused (the file was left untouched)", path.display())]
     Table { path: PathBuf, source: TableError },
+    /// A person's table file that says it is someone else's.
+    #[error("{}: refused: the table belongs to {owner:?}, not {person:?} (the file was left untouched)", path.display())]
+    Owner { path: PathBuf, owner: Option<String>, person: String },
 }
 
 impl StoreError {
     /// The file named is the user's to fix: it is missing or unreadable, or it holds a config or
     /// a table that cannot be used. (A failed save or listing is not.)
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, StoreError::Config { .. } | StoreError::Table { .. } | StoreError::Io { op: Op::Read, .. })
+        matches!(
+            self,
+            StoreError::Config { .. }
+                | StoreError::Table { .. }
+                | StoreError::Owner { .. }
+                | StoreError::Io { op: Op::Read, .. }
+        )
     }
 }
 

@@ -92,6 +92,16 @@ pub struct Episode {
     /// When the person was last seen.
     pub last_seen: RosTime,
     pending: Option<Pending>,
+    /// The last step, when it timed out unrewarded: a head pat stamped inside its window that
+    /// comes in late (after the next action began) is still credited to it.
+    timed_out: Option<TimedOut>,
+}
+
+/// A step that timed out unrewarded, and its table cell's value before that.
+#[derive(Debug, Clone, PartialEq)]
+struct TimedOut {
+    step: Pending,
+    q_before: f64,
 }
 
 impl Episode {
@@ -130,6 +140,11 @@ impl EngagementLearner {
             persons.insert(GUEST.to_string(), PersonModel::new(&cfg));
         }
         EngagementLearner { cfg, persons, episode: None, last_person: None, paused: false, frozen: false, clock: None }
+    }
+
+    /// The learner's time: the latest input time handed to it (`None`: no input yet).
+    pub fn clock(&self) -> Option<RosTime> {
+        self.clock
     }
 
     pub fn config(&self) -> &EngagementConfig {
@@ -219,8 +234,9 @@ impl EngagementLearner {
     /// has not been seen for `person_timeout`, then takes the input, then advances: closes a step
     /// whose reward window has passed, and chooses the next action when none is under way. The
     /// learner's own time never goes back: an input older than one already handled (a late one)
-    /// is handled at the latest time seen, except that a head pat rewards only the step it fell
-    /// in (a late pat from before the step under way began rewards nothing). An input at a time
+    /// is handled at the latest time seen, except that a head pat rewards the step its own stamp
+    /// falls in (a late pat from before the step under way began rewards the step before, when
+    /// that one timed out unrewarded; otherwise nothing). An input at a time
     /// that is not a finite number is refused: nothing changes, nothing is learned.
     pub fn handle<R: Rng + ?Sized>(&mut self, input: Input, now: RosTime, rng: &mut R, out: &mut Vec<Event>) {
         if !now.secs().is_finite() {
@@ -252,6 +268,7 @@ impl EngagementLearner {
                             total_reward: 0.0,
                             last_seen: now,
                             pending: None,
+                            timed_out: None,
                         });
                     }
                 }
@@ -262,15 +279,16 @@ impl EngagementLearner {
                     self.end_episode(EndReason::PersonLost, out);
                 }
             }
+            // A head pat rewards the step whose window its stamp falls in: the one under way, or
+            // (a pat that came in late) the one before it, if that one timed out unrewarded.
             Input::HeadPat => {
                 let window = self.cfg.action_duration + self.cfg.reward_window;
-                let in_window = self
-                    .episode
-                    .as_ref()
-                    .and_then(|e| e.pending.as_ref())
-                    .is_some_and(|p| at >= p.started_at && at - p.started_at <= window);
-                if in_window && !self.paused {
+                let falls_in = |p: &Pending| at >= p.started_at && at - p.started_at <= window;
+                let e = self.episode.as_ref().filter(|_| !self.paused);
+                if e.and_then(|e| e.pending.as_ref()).is_some_and(falls_in) {
                     self.complete_step(true, out);
+                } else if e.and_then(|e| e.timed_out.as_ref()).is_some_and(|t| falls_in(&t.step)) {
+                    self.credit_timed_out(out);
                 }
             }
             Input::BodyPat => {
@@ -354,7 +372,42 @@ impl EngagementLearner {
         e.total_reward += reward;
         let model = self.persons.get_mut(&e.person).expect("episode person has a model");
         model.steps += 1;
+        let q_before = model.table.get(p.state as usize, p.action as usize);
+        e.timed_out = (!rewarded).then(|| TimedOut { step: p.clone(), q_before });
         if updated {
+            model.table.update(
+                p.state as usize,
+                p.action as usize,
+                reward,
+                Some(next_state as usize),
+                self.cfg.learning_rate,
+                self.cfg.discount,
+            );
+        }
+        out.push(Event::StepEnded {
+            person: e.person.clone(),
+            state: p.state,
+            action: p.action,
+            reward,
+            next_state,
+            updated,
+            q: model.table.get(p.state as usize, p.action as usize),
+        });
+    }
+
+    /// A late head pat for the step that timed out unrewarded: the step is learned as if the pat
+    /// had come in time (its cell back to its value before the unrewarded update, if there was
+    /// one, then the rewarded update); the action under way is not touched.
+    fn credit_timed_out(&mut self, out: &mut Vec<Event>) {
+        let reward = self.cfg.head_pat_reward;
+        let updated = !self.frozen;
+        let Some(e) = self.episode.as_mut() else { return };
+        let Some(TimedOut { step: p, q_before }) = e.timed_out.take() else { return };
+        e.total_reward += reward;
+        let next_state = p.action.motion();
+        let model = self.persons.get_mut(&e.person).expect("episode person has a model");
+        if updated {
+            model.table.set(p.state as usize, p.action as usize, q_before);
             model.table.update(
                 p.state as usize,
                 p.action as usize,

@@ -330,15 +330,23 @@ fn drive(
 }
 
 /// Issue 14: a head pat that arrived late (after the step it fell in had timed out and the next
-/// action had begun) was credited to the next action.
+/// action had begun) was credited to the next action. It is credited to the step whose window
+/// its stamp falls in.
 #[test]
-fn a_late_head_pat_is_not_credited_to_the_next_action() {
+fn a_late_head_pat_is_credited_to_the_action_whose_window_it_fell_in() {
     let mut l = learner(UnknownPerson::Ignore);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(12);
     let mut out = vec![];
     let mut inbox = Reorder::new(0.1);
     inbox.push(at(0.0), 1, Input::PersonSeen("alice".into()));
     drive(&mut l, &mut inbox, 5.7, &mut rng, &mut out);
+    let first = out
+        .iter()
+        .find_map(|e| match e {
+            Event::ActionChosen { action, .. } => Some(*action),
+            _ => None,
+        })
+        .expect("a first action");
     // The first step timed out unrewarded at 5.5 s; the second action began just after.
     assert!(out.iter().any(|e| matches!(e, Event::StepEnded { reward, .. } if *reward == 0.0)), "{out:?}");
     let second = l.episode().and_then(|e| e.current_action()).expect("a second action");
@@ -347,9 +355,20 @@ fn a_late_head_pat_is_not_credited_to_the_next_action() {
     inbox.push(at(5.4), 2, Input::HeadPat);
     assert_eq!(inbox.late(), 1);
     drive(&mut l, &mut inbox, 5.8, &mut rng, &mut out);
-    assert!(out.is_empty(), "the late pat rewarded the action after it: {out:?}");
-    assert_eq!(l.episode().and_then(|e| e.current_action()), Some(second));
-    assert!(l.model("alice").unwrap().table.rows().flatten().all(|v| *v == 0.0));
+    assert!(
+        matches!(&out[..], [Event::StepEnded { state: MotionState::Inactive, action, reward, updated: true, .. }]
+            if *action == first && *reward == 10.0),
+        "the late pat was not credited to the first action: {out:?}"
+    );
+    assert_eq!(l.episode().and_then(|e| e.current_action()), Some(second), "the action under way goes on");
+    let q = l.model("alice").unwrap().table.get(MotionState::Inactive as usize, first as usize);
+    assert_eq!(q, 0.5 * 10.0, "Q(inactive, first) as if the pat had come in time");
+    assert_eq!(l.episode().unwrap().total_reward, 10.0);
+    // Credited once only: the same pat again rewards nothing.
+    out.clear();
+    inbox.push(at(5.45), 2, Input::HeadPat);
+    drive(&mut l, &mut inbox, 5.9, &mut rng, &mut out);
+    assert!(out.is_empty(), "{out:?}");
     // A pat for the second action itself still rewards it.
     inbox.push(at(6.0), 2, Input::HeadPat);
     drive(&mut l, &mut inbox, 6.2, &mut rng, &mut out);

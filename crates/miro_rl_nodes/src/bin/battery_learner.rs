@@ -1,41 +1,53 @@
 //! battery_learner: the energy level on the robot. Loads its table (or trains one in
 //! simulation when there is none), follows the battery voltage and the motion state, publishes
 //! the play / go-to-dock decision whenever it changes, with its reason, and its status.
-//! Everything it decides is `miro_rl_core::energy::OnlineEnergy`'s; this file is wiring.
+//! Everything it decides is `miro_rl_core::energy::OnlineEnergy`'s; this file is wiring. Its
+//! params and topics: `miro_rl_nodes::iface::battery_learner`. Services `~save`, `~reset`
+//! (std_srvs/Trigger), `~freeze` (std_srvs/SetBool).
 //!
-//! Subscribes `battery_voltage` (std_msgs/Float32), `motion_state` (miro_rl_msgs/MotionState).
-//! Publishes `energy/decision` (EnergyDecision, latched), `energy/status` (EnergyStatus, latched).
-//! Services `~save`, `~reset` (std_srvs/Trigger), `~freeze` (std_srvs/SetBool).
+//! Time: ROS time (`/use_sim_time` honoured). Both inputs are stamped (BatteryVoltage and
+//! MotionState headers); they are taken in stamp order across the two topics once ROS time has
+//! passed the stamp by `~reorder_window` (`miro_rl_core::reorder`), and the inputs' ages
+//! (`miro_rl_core::freshness`) run on the same stamps, their deadlines merged in as ticks. So
+//! the decisions depend only on the stamped inputs, and a `rosbag play --clock` of a trial gives
+//! the same decisions and table. A decision is stamped with the input that led to it.
 //!
-//! Stale inputs (`miro_rl_core::freshness`, on ROS time): no valid battery reading for
-//! `~battery_stale_after` s (default 5) makes the battery data stale: a warning to /rosout, the
-//! decision in force published again with `stale` true and a reason saying so, nothing decided or
-//! learned until a valid reading comes (`OnlineEnergy::set_stale`), then an info and the decision
-//! again with `stale` false. No motion state for `~motion_state_stale_after` s (default 2) is
-//! warned about (the energy mode stays the last one). EnergyStatus carries both ages and the
-//! `stale` list.
-//!
-//! Time: ROS time (`/use_sim_time` honoured). Inputs are taken as they arrive; a decision is
-//! stamped with the time of the input that led to it (a motion state's header stamp; a voltage's
-//! arrival, since std_msgs/Float32 carries no stamp). The status goes out at `~status_rate` in
-//! ROS time; saves run on the monotonic clock.
+//! Stale inputs: no valid battery reading for `~battery_stale_after` s makes the battery data
+//! stale: a warning, the decision in force published again with `stale` true, nothing decided
+//! or learned until a valid reading comes (`OnlineEnergy::set_stale`), then the decision again
+//! with `stale` false. No motion state for `~motion_state_stale_after` s is warned about.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use miro_e::limits::check_voltage;
-use miro_rl_core::energy::{self, Decision, EnergyConfig, Mode, OnlineConfig, OnlineEnergy, Step, Trained};
-use miro_rl_core::freshness::{Change, Freshness, Thresholds};
+use miro_rl_core::energy::{self, Decision, EnergyConfig, Mode, OnlineEnergy, Step, Trained};
+use miro_rl_core::freshness::{Change, Freshness};
+use miro_rl_core::reorder::{Next, Reorder};
 use miro_rl_core::table_file::TableKind;
+use miro_rl_core::time::{Clocked, RosTime};
 use miro_rl_core::vocab::{Feed, Vocab};
-use miro_rl_nodes::common::{self, param, set_bool, trigger, Every, Refusals, Shared, StartError, Topic};
-use miro_rl_nodes::msgs::{miro_rl_msgs, std_msgs, std_srvs};
+use miro_rl_core::QTable;
+use miro_rl_nodes::common::{self, set_bool, trigger, Clock, Periodic, Refusals, Shared, StartError, Topic};
+use miro_rl_nodes::iface::{battery_learner::Params, topics};
+use miro_rl_nodes::msgs::{miro_rl_msgs, std_srvs};
 use miro_rl_store::StoreError;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rosrust::{ros_info, ros_warn};
 
+enum In {
+    Volts(f64),
+    Mode(Mode),
+}
+/// Tie-break between inputs stamped alike: the motion state first.
+const RANK_MODE: u8 = 0;
+const RANK_VOLTS: u8 = 1;
+
 struct Node {
     online: OnlineEnergy,
+    inbox: Reorder<In>,
+    /// Whether ROS time has started (under sim time it is 0 until the first `/clock`).
+    started: bool,
     refused: Refusals,
     path: PathBuf,
     seed: u64,
@@ -44,15 +56,18 @@ struct Node {
     saved_updates: Option<u64>,
     decision_pub: Topic<miro_rl_msgs::EnergyDecision>,
     status_pub: Topic<miro_rl_msgs::EnergyStatus>,
-    /// The ages of the battery stream and the motion state (ROS time).
+    /// The ages of the battery stream and the motion state, on their stamps.
     fresh: Freshness<Feed>,
-    changes: Vec<Change<Feed>>,
     /// The reason of the decision in force, as last published.
     reason: String,
 }
 
 fn train(cfg: &EnergyConfig, seed: u64) -> Trained {
     energy::train(cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed))
+}
+
+fn age_text(age: Option<f64>) -> String {
+    age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"))
 }
 
 impl Node {
@@ -62,52 +77,62 @@ impl Node {
         Ok(format!("saved {}", self.path.display()))
     }
 
-    fn on_voltage(&mut self, raw: f32) {
-        match check_voltage(f64::from(raw)) {
-            Ok(v) => {
-                let t = common::ros_now();
-                self.seen(Feed::Battery, t);
-                let step = self.online.reading(v, &mut self.rng);
-                self.publish(step, t);
-            }
+    fn on_voltage(&mut self, m: &miro_rl_msgs::BatteryVoltage) {
+        match check_voltage(f64::from(m.voltage)) {
+            Ok(v) => self.inbox.push(common::input_stamp(m.header.stamp, "battery voltage"), RANK_VOLTS, In::Volts(v)),
             Err(e) => self.refused.refuse(format_args!("battery reading: {e}")),
         }
     }
 
     fn on_mode(&mut self, m: &miro_rl_msgs::MotionState) {
-        let mode = &m.energy_mode;
-        match Mode::parse_text(mode) {
-            Ok(mode) => {
-                self.seen(Feed::MotionState, common::ros_now());
-                let t = common::input_time(m.header.stamp, "motion state");
-                let step = self.online.set_mode(mode, &mut self.rng);
-                self.publish(step, t);
-            }
+        match Mode::parse_text(&m.energy_mode) {
+            Ok(mode) => self.inbox.push(common::input_stamp(m.header.stamp, "motion state"), RANK_MODE, In::Mode(mode)),
             Err(e) => self.refused.refuse(format_args!("motion state: {e}")),
         }
     }
 
-    /// A valid message of `feed` arrived at `t` (ROS seconds).
-    fn seen(&mut self, feed: Feed, t: f64) {
-        self.fresh.seen(feed, t, &mut self.changes);
-        self.on_changes(t);
+    /// Takes every input and freshness deadline up to `watermark`, in stamp order. What they
+    /// lead to is stamped with the time it is decided: the input's stamp (or the deadline) plus
+    /// the reorder window, so that it reaches the engagement learner within its own window.
+    fn advance(&mut self, watermark: Option<RosTime>) {
+        loop {
+            let next = match watermark {
+                Some(w) => self.inbox.next(w, self.fresh.deadline()),
+                None => self.inbox.next_flush(self.fresh.deadline()),
+            };
+            let mut changes = vec![];
+            match next {
+                None => break,
+                Some(Next::Tick { at }) => {
+                    self.fresh.update(at, &mut changes);
+                    self.on_changes(changes, at + self.inbox.window());
+                }
+                Some(Next::Input { at, input, .. }) => {
+                    let feed = if matches!(input, In::Volts(_)) { Feed::Battery } else { Feed::MotionState };
+                    self.fresh.seen(feed, at, &mut changes);
+                    let decided = at + self.inbox.window();
+                    self.on_changes(changes, decided);
+                    let step = match input {
+                        In::Volts(v) => self.online.reading(v, &mut self.rng),
+                        In::Mode(m) => self.online.set_mode(m, &mut self.rng),
+                    };
+                    self.publish(step, decided);
+                }
+            }
+        }
     }
 
-    /// Inputs that went stale by `t` (ROS seconds).
-    fn check_inputs(&mut self, t: f64) {
-        self.fresh.update(t, &mut self.changes);
-        self.on_changes(t);
-    }
-
-    fn on_changes(&mut self, t: f64) {
-        for c in std::mem::take(&mut self.changes) {
+    fn on_changes(&mut self, changes: Vec<Change<Feed>>, t: RosTime) {
+        for c in changes {
             match c {
                 Change::WentStale { input: Feed::Battery, age } => {
-                    let age = age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"));
                     let kept = self.online.decision().map_or("no decision yet".to_string(), |d| {
                         format!("keeping the last decision ({}), learning nothing", d.action)
                     });
-                    ros_warn!("no valid battery reading {age}: battery data stale; {kept} until it is back");
+                    ros_warn!(
+                        "no valid battery reading {}: battery data stale; {kept} until it is back",
+                        age_text(age)
+                    );
                     let _ = self.online.set_stale(true, &mut self.rng);
                     self.resend_decision(t);
                 }
@@ -123,8 +148,8 @@ impl Node {
                     }
                 }
                 Change::WentStale { input, age } => {
-                    let age = age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"));
-                    ros_warn!("no valid {} {age}: the energy mode stays {}", input.label(), self.online.status().mode);
+                    let mode = self.online.status().mode;
+                    ros_warn!("no valid {} {}: the energy mode stays {mode}", input.label(), age_text(age));
                 }
                 Change::Recovered { input, gap } => {
                     ros_info!("{} back after {gap:.1} s", input.label());
@@ -134,7 +159,7 @@ impl Node {
     }
 
     /// The decision in force again (after a change of staleness), if there is one.
-    fn resend_decision(&self, t: f64) {
+    fn resend_decision(&self, t: RosTime) {
         if let Some(d) = self.online.decision().copied() {
             let reason = match self.fresh.age(Feed::Battery, t) {
                 _ if !self.online.is_stale() => self.reason.clone(),
@@ -145,9 +170,9 @@ impl Node {
         }
     }
 
-    fn send_decision(&self, d: &Decision, reason: String, t: f64) {
+    fn send_decision(&self, d: &Decision, reason: String, t: RosTime) {
         self.decision_pub.send(miro_rl_msgs::EnergyDecision {
-            header: common::header_at(t, ""),
+            header: common::header(t, ""),
             action: d.action.label().into(),
             mode: d.mode.label().into(),
             level: d.level,
@@ -156,12 +181,12 @@ impl Node {
             q_dock: d.q_dock,
             reason,
             stale: self.online.is_stale(),
-            battery_age: self.fresh.age_or_inf(Feed::Battery, common::ros_now()) as f32,
+            battery_age: self.fresh.age_or_inf(Feed::Battery, common::ros_time()) as f32,
         });
     }
 
     /// Publishes a step's decision when it changed, stamped `t` (the input's time).
-    fn publish(&mut self, step: Option<Step>, t: f64) {
+    fn publish(&mut self, step: Option<Step>, t: RosTime) {
         let Some(Step { decision: d, changed, reason }) = step else { return };
         if changed {
             ros_info!("decision: {} ({reason})", d.action);
@@ -172,10 +197,10 @@ impl Node {
     }
 
     fn publish_status(&self) {
-        let now = common::ros_now();
+        let now = common::ros_time();
         let s = self.online.status();
         self.status_pub.send(miro_rl_msgs::EnergyStatus {
-            header: common::header_now(""),
+            header: common::header(now, ""),
             mode: s.mode.label().into(),
             level: s.level.unwrap_or(0),
             voltage: s.voltage.unwrap_or(f64::NAN) as f32,
@@ -213,42 +238,30 @@ impl Node {
     }
 }
 
-fn start() -> Result<(), StartError> {
-    let cfg: EnergyConfig = common::config_section("~energy", "energy")?;
-    let dir = common::data_dir()?;
-    let path = PathBuf::from(param("~table_file", dir.join("energy.yaml").to_string_lossy().into_owned())?);
-    let seed = common::seed()?;
-    let d = OnlineConfig::default();
-    let online = OnlineConfig {
-        learn_online: param("~learn_online", d.learn_online)?,
-        online_epsilon: param("~online_epsilon", d.online_epsilon)?,
-        voltage_smoothing: param("~voltage_smoothing", d.voltage_smoothing)?,
-        voltage_hysteresis: param("~voltage_hysteresis", d.voltage_hysteresis)?,
-    };
-    common::check_params(&online)?;
-    let save_period: f64 = param("~save_period", 60.0)?;
-    let status_rate: f64 = param("~status_rate", 1.0)?;
-    let thresholds = Thresholds(vec![
-        (Feed::Battery, Some(param("~battery_stale_after", 5.0)?)),
-        (Feed::MotionState, Some(param("~motion_state_stale_after", 2.0)?)),
-    ]);
-    common::check_params(&thresholds)?;
+fn load_or_train(path: &Path, cfg: &EnergyConfig, seed: u64) -> Result<(QTable, u64), StartError> {
     let labels = (energy::state_labels(), energy::action_labels());
-    let (table, episodes) = match miro_rl_store::load_table_if_present(&path, TableKind::Energy, &labels.0, &labels.1) {
+    match miro_rl_store::load_table_if_present(path, TableKind::Energy, &labels.0, &labels.1) {
         Ok(Some((file, table))) => {
             ros_info!("loaded the energy table {} ({} episodes)", path.display(), file.episodes);
-            (table, file.episodes)
+            Ok((table, file.episodes))
         }
         Ok(None) => {
-            let t = train(&cfg, seed);
+            let t = train(cfg, seed);
             ros_info!("no table at {}: trained one in simulation (seed {seed})", path.display());
-            (t.table, t.episodes.len() as u64)
+            Ok((t.table, t.episodes.len() as u64))
         }
-        Err(e) => {
-            return Err(format!("{}; move or repair it, or set ~table_file", miro_rl_core::error::Chain(&e)).into())
-        }
-    };
-    let online = OnlineEnergy::new(table, cfg, online, episodes);
+        Err(e) => Err(format!("{}; move or repair it, or set ~table_file", miro_rl_core::error::Chain(&e)).into()),
+    }
+}
+
+fn start() -> Result<(), StartError> {
+    let p: Params = common::node_params()?;
+    let robot = common::robot_name()?;
+    let dir = common::data_dir()?;
+    let path = if p.table_file.is_empty() { dir.join("energy.yaml") } else { PathBuf::from(&p.table_file) };
+    let seed = p.seed();
+    let (table, episodes) = load_or_train(&path, &p.energy, seed)?;
+    let online = OnlineEnergy::new(table, p.energy.clone(), p.online(), episodes);
     match online.threshold() {
         Some(t) => {
             let below = t.voltage.map(|v| format!(", i.e. below {v:.2} V")).unwrap_or_default();
@@ -258,17 +271,19 @@ fn start() -> Result<(), StartError> {
             ros_warn!("this table never prefers the dock while playing");
         }
     }
+    let now = common::ros_time();
     let node = Shared::new(Node {
         online,
+        inbox: Reorder::new(p.reorder_window),
+        started: now.secs() > 0.0,
         refused: Refusals::default(),
         path,
         seed,
         rng: Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_add(1)),
         saved_updates: None,
-        decision_pub: Topic::latched("energy/decision")?,
-        status_pub: Topic::latched("energy/status")?,
-        fresh: Freshness::new(common::ros_now(), &thresholds)?,
-        changes: Vec::new(),
+        decision_pub: Topic::declared(&topics::ENERGY_DECISION, &robot, 10)?,
+        status_pub: Topic::declared(&topics::ENERGY_STATUS, &robot, 10)?,
+        fresh: Freshness::new(now, &p.thresholds())?,
         reason: String::new(),
     });
     {
@@ -278,12 +293,18 @@ fn start() -> Result<(), StartError> {
     }
     // The save timer starts before learning does (with the subscriptions), so that a kill -9
     // loses at most one save period of learning, the first period included.
-    let clock = common::Clock::start();
-    let mut saves = Every::new(save_period);
-    let n = node.clone();
-    let _battery = rosrust::subscribe("battery_voltage", 10, move |m: std_msgs::Float32| n.lock().on_voltage(m.data))?;
-    let n = node.clone();
-    let _motion = rosrust::subscribe("motion_state", 10, move |m: miro_rl_msgs::MotionState| n.lock().on_mode(&m))?;
+    let clock = Clock::start();
+    let mut saves = Periodic::new(p.save_period, clock.wall());
+    let (n, w) = (node.clone(), node.clone());
+    let _battery = common::subscribe(&topics::BATTERY_VOLTAGE, &robot, 10, move |m| {
+        n.lock().on_voltage(&m);
+        w.wake();
+    })?;
+    let (n, w) = (node.clone(), node.clone());
+    let _motion = common::subscribe(&topics::MOTION_STATE, &robot, 10, move |m| {
+        n.lock().on_mode(&m);
+        w.wake();
+    })?;
     let n = node.clone();
     let _save = rosrust::service::<std_srvs::Trigger, _>("~save", move |_| Ok(trigger(n.lock().save())))?;
     let n = node.clone();
@@ -291,27 +312,36 @@ fn start() -> Result<(), StartError> {
     let n = node.clone();
     let _freeze = rosrust::service::<std_srvs::SetBool, _>("~freeze", move |r| Ok(set_bool(n.lock().freeze(r.data))))?;
 
-    // Status in ROS time, saves on the monotonic clock; `wait_until` follows sim time and
-    // shutdown wakes it (rosrust's own `rate` would sleep on, unwakeable, while `/clock` stands
-    // still).
+    // Inputs and status in ROS time, saves on the monotonic clock; `wait_for` follows sim time
+    // and shutdown or a callback wakes it.
     node.wake_on_shutdown();
-    let mut status = Every::new(1.0 / status_rate.clamp(0.1, 50.0));
+    let mut status = Periodic::new(1.0 / p.status_rate, now);
     let mut n = node.lock();
     while rosrust::is_ok() {
-        n.check_inputs(common::ros_now());
-        if status.due(common::ros_now()) {
+        let now = common::ros_time();
+        if !n.started && now.secs() > 0.0 {
+            n.started = true;
+            n.fresh.restart(now); // sim time: the clock started only now
+        }
+        if n.started {
+            n.advance(Some(now - p.reorder_window));
+        }
+        if status.due(now) {
             n.publish_status();
         }
-        if saves.due(clock.now()) && n.saved_updates != Some(n.online.updates()) {
+        if saves.due(clock.wall()) && n.saved_updates != Some(n.online.updates()) {
             if let Err(e) = n.save() {
                 ros_warn!("periodic save failed: {}", miro_rl_core::error::Chain(&e));
             }
         }
-        let due = status.next().into_iter().chain(n.fresh.deadline()).min_by(f64::total_cmp);
-        n = node.wait_until(n, due, saves.next().map(|t| clock.instant(t)));
+        let due =
+            [n.inbox.next_due(n.fresh.deadline()), status.next()].into_iter().flatten().min_by(|a, b| a.total_cmp(b));
+        n = node.wait_for(n, due, saves.next(), &clock);
     }
+    n.advance(None);
+    let saved = n.save();
     drop(n);
-    match node.lock().save() {
+    match saved {
         Ok(m) => {
             ros_info!("shutting down: {m}");
         }

@@ -27,17 +27,17 @@ use std::path::{Path, PathBuf};
 
 use miro_e::touch::TouchEvent;
 use miro_rl_core::energy::EnergyAction;
-use miro_rl_core::engagement::{
-    self, validate_person_id, EngagementConfig, EngagementLearner, Event, Input, MotionState, PersonModel, GUEST,
-};
+use miro_rl_core::engagement::{self, validate_person_id, EngagementLearner, Event, Input, MotionState, GUEST};
 use miro_rl_core::error::Chain;
-use miro_rl_core::freshness::{Change, Freshness, Thresholds};
-use miro_rl_core::table_file::TableKind;
+use miro_rl_core::freshness::{Change, Freshness};
+use miro_rl_core::reorder::{Next, Reorder};
+use miro_rl_core::time::{Clocked, RosTime};
 use miro_rl_core::vocab::{Feed, Mode, Vocab};
-use miro_rl_nodes::common::{self, param, set_bool, trigger, Clock, Every, Refusals, Shared, StartError, Topic};
+use miro_rl_nodes::common::{self, set_bool, trigger, Clock, Periodic, Refusals, Shared, StartError, Topic};
+use miro_rl_nodes::iface::{engagement_learner::Params, topics};
 use miro_rl_nodes::msgs::{miro_rl_msgs, std_srvs};
-use miro_rl_nodes::reorder::Reorder;
-use miro_rl_store::{load_table, person_table_name, person_tables, save_table, StoreError};
+use miro_rl_store::persons::{load_person_tables, save_person_tables};
+use miro_rl_store::StoreError;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rosrust::{ros_info, ros_warn, ros_warn_throttle};
@@ -47,8 +47,6 @@ struct Node {
     rng: Xoshiro256PlusPlus,
     /// Inputs waiting for ROS time to pass their stamp by the reorder window.
     inbox: Reorder<Input>,
-    /// The learner's time: the stamp of the last input (or deadline) handed to it.
-    now: f64,
     late_warned: u64,
     dir: PathBuf,
     seq: u64,
@@ -62,11 +60,9 @@ struct Node {
 }
 
 impl Node {
-    /// Hands `input` to the learner at time `t` (never before the last input's) and publishes
-    /// what it answers, stamped `t`.
-    fn handle_at(&mut self, input: Input, t: f64) {
-        let now = t.max(self.now);
-        self.now = now;
+    /// Hands `input` to the learner at its stamp `t` and publishes what it answers, stamped
+    /// with the learner's time (which never goes back).
+    fn handle_at(&mut self, input: Input, t: RosTime) {
         if matches!(input, Input::Pause | Input::Resume) && (input == Input::Pause) != self.learner.is_paused() {
             let (says, now) = if input == Input::Pause {
                 (EnergyAction::GoToDock, "paused")
@@ -77,13 +73,14 @@ impl Node {
         }
         let mut out = std::mem::take(&mut self.out);
         out.clear();
-        self.learner.handle(input, now, &mut self.rng, &mut out);
+        self.learner.handle(input, t, &mut self.rng, &mut out);
+        let now = self.learner.clock().unwrap_or(t);
         for e in &out {
             match e {
                 Event::ActionChosen { person, state, action, probabilities, temperature } => {
                     self.seq += 1;
                     self.action_pub.send(miro_rl_msgs::EngagementAction {
-                        header: common::header_at(now, ""),
+                        header: common::header(now, ""),
                         seq: self.seq,
                         person: person.clone(),
                         state: state.label().into(),
@@ -113,45 +110,33 @@ impl Node {
         self.out = out;
     }
 
-    /// Takes every input and deadline up to `watermark` (ROS seconds), in time order.
-    fn advance(&mut self, watermark: f64) {
+    /// Takes every input and deadline up to `watermark` (`None`: everything left, shutting
+    /// down), in stamp order (`miro_rl_core::reorder`).
+    fn advance(&mut self, watermark: Option<RosTime>) {
         loop {
-            let tick = self.learner.deadline().map(|d| d + TICK_AFTER).filter(|d| *d <= watermark);
-            let input = self.inbox.next_stamp().filter(|t| *t <= watermark);
-            match (tick, input) {
-                (Some(d), i) if i.map_or(true, |t| d < t) => {
-                    let before = self.learner.deadline();
-                    self.handle_at(Input::Tick, d);
-                    if self.learner.deadline() == before {
-                        break; // the learner did not act on it (cannot happen): do not spin
-                    }
-                }
-                (_, Some(_)) => {
-                    let (t, input) = self.inbox.pop().expect("an input is due");
-                    self.handle_at(input, t);
-                }
-                _ => break,
+            let deadline = self.learner.deadline();
+            let next = match watermark {
+                Some(w) => self.inbox.next(w, deadline),
+                None => self.inbox.next_flush(deadline),
+            };
+            match next {
+                None => break,
+                Some(Next::Tick { at }) => self.handle_at(Input::Tick, at),
+                Some(Next::Input { at, input, .. }) => self.handle_at(input, at),
             }
         }
         if self.inbox.late() > self.late_warned {
             self.late_warned = self.inbox.late();
             ros_warn_throttle!(
                 10.0,
-                "{} inputs so far arrived more than ~reorder_window ({} s) after their stamp: taken as they came",
+                "{} inputs so far arrived more than ~reorder_window ({} s) after their stamp: taken at once",
                 self.late_warned,
                 self.inbox.window()
             );
         }
     }
 
-    /// Takes every input left, in order, with the deadlines that fall between them (shutting down).
-    fn flush(&mut self) {
-        while let Some(t) = self.inbox.next_stamp() {
-            self.advance(t);
-        }
-    }
-
-    fn queue(&mut self, t: f64, rank: u8, input: Input) {
+    fn queue(&mut self, t: RosTime, rank: u8, input: Input) {
         self.inbox.push(t, rank, input);
     }
 
@@ -164,7 +149,7 @@ impl Node {
             self.refused.refuse(format_args!("person {}: confidence {} is outside [0, 1]", m.id, m.confidence));
         } else {
             self.seen(Feed::Person);
-            let t = common::input_time(m.header.stamp, "person message");
+            let t = common::input_stamp(m.header.stamp, "person message");
             self.queue(t, RANK_PERSON, Input::PersonSeen(m.id));
         }
     }
@@ -172,7 +157,7 @@ impl Node {
     fn on_touch(&mut self, m: &miro_rl_msgs::TouchEvent) {
         let kind = &m.kind;
         match TouchEvent::parse_text(kind) {
-            Ok(e) => self.queue(common::input_time(m.header.stamp, "touch event"), RANK_TOUCH, e.into()),
+            Ok(e) => self.queue(common::input_stamp(m.header.stamp, "touch event"), RANK_TOUCH, e.into()),
             Err(e) => self.refused.refuse(format_args!("touch event: {e}")),
         }
     }
@@ -185,7 +170,7 @@ impl Node {
             Err(e) => return self.refused.refuse(format_args!("energy decision: {e}")),
         };
         self.seen(Feed::EnergyDecision);
-        self.queue(common::input_time(m.header.stamp, "energy decision"), RANK_ENERGY, input);
+        self.queue(common::input_stamp(m.header.stamp, "energy decision"), RANK_ENERGY, input);
     }
 
     /// The bridge's motion state: only its age matters here (the learner's state is its own).
@@ -199,12 +184,12 @@ impl Node {
 
     /// A valid message of `feed` arrived now.
     fn seen(&mut self, feed: Feed) {
-        self.fresh.seen(feed, common::ros_now(), &mut self.changes);
+        self.fresh.seen(feed, common::ros_time(), &mut self.changes);
         self.on_changes();
     }
 
-    /// Inputs that went stale by `now` (ROS seconds).
-    fn check_inputs(&mut self, now: f64) {
+    /// Inputs that went stale by `now`.
+    fn check_inputs(&mut self, now: RosTime) {
         self.fresh.update(now, &mut self.changes);
         self.on_changes();
     }
@@ -234,11 +219,8 @@ impl Node {
     }
 
     fn save(&self) -> Result<String, StoreError> {
-        let cfg = self.learner.config();
-        for (id, m) in self.learner.models() {
-            save_table(&self.dir.join(person_table_name(id)), &m.table_file(id, cfg))?;
-        }
-        Ok(format!("saved {} tables in {}", self.learner.models().count(), self.dir.display()))
+        let n = save_person_tables(&self.learner, &self.dir)?;
+        Ok(format!("saved {n} tables in {}", self.dir.display()))
     }
 
     fn reset(&mut self) -> Result<String, StoreError> {
@@ -257,7 +239,7 @@ impl Node {
     }
 
     fn publish_status(&self) {
-        let now = common::ros_now();
+        let now = common::ros_time();
         let l = &self.learner;
         let episode = l.episode();
         let model = l.last_person().and_then(|p| l.model(p));
@@ -292,67 +274,42 @@ impl Node {
     }
 }
 
-/// Every person's table in `dir` into the learner. A table that does not load stops the node
-/// (and is left as it is).
+/// Every person's table in `dir` into the learner (`miro_rl_store::persons`). A table that
+/// does not load stops the node (and is left as it is).
 fn load_models(learner: &mut EngagementLearner, dir: &Path) -> Result<(), StartError> {
-    for id in person_tables(dir)? {
-        if id != GUEST && validate_person_id(&id).is_err() {
-            ros_warn!("skipping {}: not a valid person id", person_table_name(&id));
-            continue;
-        }
-        let path = dir.join(person_table_name(&id));
-        let (file, table) =
-            load_table(&path, TableKind::Engagement, &engagement::state_labels(), &engagement::action_labels())
-                .map_err(|e| format!("{}; move or repair it", Chain(&e)))?;
-        if file.person.as_deref() != Some(id.as_str()) {
-            let owner = file.person;
-            let path = path.display();
-            return Err(format!(
-                "{path}: refused: the table belongs to {owner:?}, not {id:?} (the file was left untouched)"
-            )
-            .into());
-        }
-        let model = PersonModel::from_table_file(&file, table, learner.config());
-        ros_info!("loaded the table of {id} ({} episodes, temperature {:.3})", model.episodes, model.temperature);
-        learner.insert_model(&id, model)?;
+    let loaded = load_person_tables(learner, dir).map_err(|e| format!("{}; move or repair it", Chain(&e)))?;
+    for name in loaded.skipped {
+        ros_warn!("skipping {name}: not a valid person id");
+    }
+    for id in loaded.persons {
+        let m = learner.model(&id).expect("a loaded table is held");
+        ros_info!("loaded the table of {id} ({} episodes, temperature {:.3})", m.episodes, m.temperature);
     }
     Ok(())
 }
 
 fn start() -> Result<(), StartError> {
     common::moved("~person_timeout", "~engagement/person_timeout")?;
-    let cfg: EngagementConfig = common::config_section("~engagement", "engagement")?;
+    let p: Params = common::node_params()?;
+    let robot = common::robot_name()?;
     let dir = common::data_dir()?;
-    let seed = common::seed()?;
-    let save_period: f64 = param("~save_period", 60.0)?;
-    let status_rate: f64 = param("~status_rate", 1.0)?;
-    let window: f64 = param("~reorder_window", 0.1)?;
-    if !(0.0..=5.0).contains(&window) {
-        let problem = format!("{window} is outside [0, 5] seconds");
-        return Err(common::NodeError::BadParam { name: common::resolved("~reorder_window"), problem }.into());
-    }
-    let thresholds = Thresholds(vec![
-        (Feed::Person, Some(cfg.person_timeout)),
-        (Feed::EnergyDecision, None),
-        (Feed::MotionState, Some(param("~motion_state_stale_after", 2.0)?)),
-    ]);
-    common::check_params(&thresholds)?;
-    let mut learner = EngagementLearner::new(cfg);
+    let (seed, window, save_period, status_rate, thresholds) =
+        (p.seed(), p.reorder_window, p.save_period, p.status_rate, p.thresholds());
+    let mut learner = EngagementLearner::new(p.engagement);
     load_models(&mut learner, &dir)?;
     let clock = Clock::start();
     let node = Shared::new(Node {
         learner,
         rng: Xoshiro256PlusPlus::seed_from_u64(seed),
         inbox: Reorder::new(window),
-        now: f64::NEG_INFINITY,
         late_warned: 0,
         dir,
         seq: 0,
         refused: Refusals::default(),
         out: Vec::new(),
-        action_pub: Topic::new("engagement/action", 10)?,
-        status_pub: Topic::latched("engagement/status")?,
-        fresh: Freshness::new(common::ros_now(), &thresholds)?,
+        action_pub: Topic::declared(&topics::ENGAGEMENT_ACTION, &robot, 10)?,
+        status_pub: Topic::declared(&topics::ENGAGEMENT_STATUS, &robot, 10)?,
+        fresh: Freshness::new(common::ros_time(), &thresholds)?,
         changes: Vec::new(),
     });
     {
@@ -362,22 +319,22 @@ fn start() -> Result<(), StartError> {
     }
     // Every callback wakes the main loop: the learner's deadline may have moved.
     let (n, w) = (node.clone(), node.clone());
-    let _person = rosrust::subscribe("person", 10, move |m: miro_rl_msgs::Person| {
+    let _person = common::subscribe(&topics::PERSON, &robot, 10, move |m| {
         n.lock().on_person(m);
         w.wake();
     })?;
     let (n, w) = (node.clone(), node.clone());
-    let _touch = rosrust::subscribe("touch", 50, move |m: miro_rl_msgs::TouchEvent| {
+    let _touch = common::subscribe(&topics::TOUCH, &robot, 50, move |m| {
         n.lock().on_touch(&m);
         w.wake();
     })?;
     let (n, w) = (node.clone(), node.clone());
-    let _energy = rosrust::subscribe("energy/decision", 10, move |m: miro_rl_msgs::EnergyDecision| {
+    let _energy = common::subscribe(&topics::ENERGY_DECISION, &robot, 10, move |m| {
         n.lock().on_energy(&m);
         w.wake();
     })?;
     let (n, w) = (node.clone(), node.clone());
-    let _motion = rosrust::subscribe("motion_state", 10, move |m: miro_rl_msgs::MotionState| {
+    let _motion = common::subscribe(&topics::MOTION_STATE, &robot, 10, move |m| {
         n.lock().on_motion(&m);
         w.wake();
     })?;
@@ -397,17 +354,17 @@ fn start() -> Result<(), StartError> {
     })?;
 
     node.wake_on_shutdown();
-    let mut saves = Every::new(save_period);
-    let mut status = Every::new(1.0 / status_rate.clamp(0.1, 50.0));
+    let mut saves = Periodic::new(save_period, clock.wall());
+    let mut status = Periodic::new(1.0 / status_rate, common::ros_time());
     let mut n = node.lock();
     while rosrust::is_ok() {
-        let now = common::ros_now();
-        n.advance(now - window);
+        let now = common::ros_time();
+        n.advance(Some(now - window));
         n.check_inputs(now);
         if status.due(now) {
             n.publish_status();
         }
-        if saves.due(clock.now()) {
+        if saves.due(clock.wall()) {
             if let Err(e) = n.save() {
                 ros_warn!("periodic save failed: {}", Chain(&e));
             }
@@ -415,18 +372,13 @@ fn start() -> Result<(), StartError> {
         // Sleep until the first of (ROS time): the learner's deadline (just past it) or the next
         // input due, each plus the window, the next status; or the next save (monotonic); a
         // callback or shutdown wakes it sooner.
-        let due = [
-            n.learner.deadline().map(|d| d + TICK_AFTER + window),
-            n.inbox.next_due(),
-            status.next(),
-            n.fresh.deadline(),
-        ]
-        .into_iter()
-        .flatten()
-        .min_by(f64::total_cmp);
-        n = node.wait_until(n, due, saves.next().map(|t| clock.instant(t)));
+        let due = [n.inbox.next_due(n.learner.deadline()), status.next(), n.fresh.deadline()]
+            .into_iter()
+            .flatten()
+            .min_by(|a, b| a.total_cmp(b));
+        n = node.wait_for(n, due, saves.next(), &clock);
     }
-    n.flush();
+    n.advance(None);
     match n.save() {
         Ok(m) => {
             ros_info!("shutting down: {m}");
@@ -438,8 +390,6 @@ fn start() -> Result<(), StartError> {
     Ok(())
 }
 
-/// How long after a deadline the learner is ticked (its deadlines are strict: `now > deadline`).
-const TICK_AFTER: f64 = 1e-3;
 /// Tie-break between inputs stamped alike: the energy level first, then persons, then touch.
 const RANK_ENERGY: u8 = 0;
 const RANK_PERSON: u8 = 1;

@@ -8,7 +8,7 @@
 //! (nav_msgs/Odometry, sensor_msgs/JointState, std_msgs/Float32MultiArray, sensor_msgs/Range),
 //! the percepts `ball` (miro_rl_msgs/Ball), `faces` (miro_rl_msgs/Faces) and `sound`
 //! (miro_rl_msgs/Sound), and `energy/decision`, `engagement/action`.
-//! Publishes `battery_voltage` (std_msgs/Float32), `touch` (TouchEvent), `motion_state`
+//! Publishes `battery_voltage` (miro_rl_msgs/BatteryVoltage), `touch` (TouchEvent), `motion_state`
 //! (MotionState: the controller's percept-based motion state), `behaviour/status`
 //! (BehaviourStatus: on every activity, outcome and safety change, and at `~status_rate`), and
 //! `/<robot>/control/{cmd_vel, kinematic_joints, cosmetic_joints, illum}` at `~control_rate`.
@@ -58,7 +58,7 @@ struct Bridge {
     refused: Refusals,
     /// The ages of the decisions acted on and of the percepts (the node's clock; ages only).
     fresh: Freshness<Feed>,
-    voltage_pub: Topic<std_msgs::Float32>,
+    voltage_pub: Topic<miro_rl_msgs::BatteryVoltage>,
     touch_pub: Topic<miro_rl_msgs::TouchEvent>,
     motion_pub: Topic<miro_rl_msgs::MotionState>,
     status_pub: Topic<miro_rl_msgs::BehaviourStatus>,
@@ -128,7 +128,9 @@ impl Bridge {
 
     fn on_battery(&mut self, volts: f32) {
         match check_voltage(f64::from(volts)) {
-            Ok(v) => self.voltage_pub.send(std_msgs::Float32 { data: v as f32 }),
+            Ok(v) => self
+                .voltage_pub
+                .send(miro_rl_msgs::BatteryVoltage { header: common::header_now(""), voltage: v as f32 }),
             Err(e) => self.refused.refuse(format_args!("battery reading (not relayed): {e}")),
         }
     }
