@@ -281,4 +281,74 @@ mod tests {
         );
         assert!(r.next_flush(Some(t(5.0))).is_none(), "no tick after the last input");
     }
+
+    /// The cause of the bag replay that once decided otherwise (issue 13): the battery
+    /// learner's two inputs, taken as they arrived, reached it in another order in the replay.
+    /// Taken through a [`Reorder`], any arrival order within the window gives the same
+    /// decisions and the same learned table.
+    #[test]
+    fn the_energy_level_decides_alike_whatever_order_its_two_topics_arrive_in() {
+        use crate::energy::{self, EnergyConfig, Mode, OnlineConfig, OnlineEnergy};
+        use rand::SeedableRng;
+        use rand_xoshiro::Xoshiro256PlusPlus;
+
+        #[derive(Clone, Copy, Debug)]
+        enum In {
+            Volts(f64),
+            Mode(Mode),
+        }
+        // A battery falling through the levels and charging again, the mode flipping around
+        // the reading that crosses the threshold (some stamped alike).
+        let mut inputs = vec![];
+        for k in 0..40 {
+            let v = if k < 25 { 5.4 - 0.05 * k as f64 } else { 4.2 + 0.06 * (k - 25) as f64 };
+            inputs.push((0.1 * k as f64, 1, In::Volts(v)));
+            if k % 7 == 3 {
+                let m = if k < 25 { Mode::Playing } else { Mode::Charging };
+                inputs.push((0.1 * k as f64 + if k % 2 == 0 { 0.0 } else { 0.001 }, 0, In::Mode(m)));
+            }
+        }
+        let run = |arrival: &[(f64, u8, In)]| {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+            let table = energy::train(&EnergyConfig::default(), &mut rng).table;
+            let online = OnlineConfig { learn_online: true, online_epsilon: 0.2, ..OnlineConfig::default() };
+            let mut o = OnlineEnergy::new(table, EnergyConfig::default(), online, 200);
+            let mut r = Reorder::new(0.5);
+            let mut decisions = vec![];
+            for &(s, rank, i) in arrival {
+                r.push(t(s), rank, i);
+                // The node's loop, woken by each arrival: the watermark is the newest stamp
+                // less the window (arrivals are at most 0.1 s out of order here).
+                while let Some(Next::Input { input, .. }) = r.next(t(s - 0.5), None) {
+                    let step = match input {
+                        In::Volts(v) => o.reading(v, &mut rng),
+                        In::Mode(m) => o.set_mode(m, &mut rng),
+                    };
+                    decisions.extend(step.map(|s| (s.decision.action, s.decision.level)));
+                }
+            }
+            while let Some(Next::Input { input, .. }) = r.next_flush(None) {
+                let step = match input {
+                    In::Volts(v) => o.reading(v, &mut rng),
+                    In::Mode(m) => o.set_mode(m, &mut rng),
+                };
+                decisions.extend(step.map(|s| (s.decision.action, s.decision.level)));
+            }
+            (decisions, o.table().clone(), r.late())
+        };
+        let in_order = run(&inputs);
+        assert!(in_order.0.len() > 10, "{:?}", in_order.0);
+        // Each mode change arrives after the reading stamped after it (0.1 s later).
+        let mut shuffled = inputs.clone();
+        for i in (1..shuffled.len()).rev() {
+            if matches!(shuffled[i].2, In::Mode(_)) {
+                shuffled.swap(i, (i + 1).min(shuffled.len() - 1));
+            }
+        }
+        assert_ne!(format!("{shuffled:?}"), format!("{inputs:?}"));
+        let other = run(&shuffled);
+        assert_eq!(other.2, 0, "nothing came later than the window");
+        assert_eq!(other.0, in_order.0, "another arrival order decided otherwise");
+        assert_eq!(other.1, in_order.1, "another arrival order learned another table");
+    }
 }

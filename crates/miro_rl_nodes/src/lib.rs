@@ -3,5 +3,6 @@
 
 pub mod common;
 pub mod iface;
+pub mod learner_msgs;
 pub mod msgs;
 pub mod supervise;

@@ -337,7 +337,8 @@ fn replay(bag: &Path, seed: i32, expect: (usize, usize)) -> Outcome {
     let act = connect::<EngagementAction>(&env, &full("engagement/action"), "/bag_test_actions");
 
     let started = Instant::now();
-    let mut args: Vec<String> = vec!["play".into(), "--clock".into(), "-d".into(), "1".into()];
+    let mut args: Vec<String> =
+        vec!["play".into(), "--clock".into(), "--wait-for-subscribers".into(), "-d".into(), "1".into()];
     args.push(bag.display().to_string());
     args.push("--topics".into());
     args.extend(INPUTS.iter().map(|t| full(t)));

@@ -10,7 +10,8 @@
 //! passed the stamp by `~reorder_window` (`miro_rl_core::reorder`), and the inputs' ages
 //! (`miro_rl_core::freshness`) run on the same stamps, their deadlines merged in as ticks. So
 //! the decisions depend only on the stamped inputs, and a `rosbag play --clock` of a trial gives
-//! the same decisions and table. A decision is stamped with the input that led to it.
+//! the same decisions and table. A decision is stamped with the time it was decided: its input's
+//! stamp plus the window (so it reaches the engagement learner inside that one's own window).
 //!
 //! Stale inputs: no valid battery reading for `~battery_stale_after` s makes the battery data
 //! stale: a warning, the decision in force published again with `stale` true, nothing decided
@@ -29,6 +30,7 @@ use miro_rl_core::vocab::{Feed, Vocab};
 use miro_rl_core::QTable;
 use miro_rl_nodes::common::{self, set_bool, trigger, Clock, Periodic, Refusals, Shared, StartError, Topic};
 use miro_rl_nodes::iface::{battery_learner::Params, topics};
+use miro_rl_nodes::learner_msgs::{self, age_text};
 use miro_rl_nodes::msgs::{miro_rl_msgs, std_srvs};
 use miro_rl_store::StoreError;
 use rand::SeedableRng;
@@ -64,10 +66,6 @@ struct Node {
 
 fn train(cfg: &EnergyConfig, seed: u64) -> Trained {
     energy::train(cfg, &mut Xoshiro256PlusPlus::seed_from_u64(seed))
-}
-
-fn age_text(age: Option<f64>) -> String {
-    age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"))
 }
 
 impl Node {
@@ -171,18 +169,8 @@ impl Node {
     }
 
     fn send_decision(&self, d: &Decision, reason: String, t: RosTime) {
-        self.decision_pub.send(miro_rl_msgs::EnergyDecision {
-            header: common::header(t, ""),
-            action: d.action.label().into(),
-            mode: d.mode.label().into(),
-            level: d.level,
-            voltage: d.voltage as f32,
-            q_play: d.q_play,
-            q_dock: d.q_dock,
-            reason,
-            stale: self.online.is_stale(),
-            battery_age: self.fresh.age_or_inf(Feed::Battery, common::ros_time()) as f32,
-        });
+        let age = self.fresh.age_or_inf(Feed::Battery, common::ros_time());
+        self.decision_pub.send(learner_msgs::energy_decision(d, reason, self.online.is_stale(), age, t));
     }
 
     /// Publishes a step's decision when it changed, stamped `t` (the input's time).
@@ -198,27 +186,7 @@ impl Node {
 
     fn publish_status(&self) {
         let now = common::ros_time();
-        let s = self.online.status();
-        self.status_pub.send(miro_rl_msgs::EnergyStatus {
-            header: common::header(now, ""),
-            mode: s.mode.label().into(),
-            level: s.level.unwrap_or(0),
-            voltage: s.voltage.unwrap_or(f64::NAN) as f32,
-            action: s.action.map(|a| a.label().to_string()).unwrap_or_default(),
-            q_play: s.q_play.to_vec(),
-            q_dock: s.q_dock.to_vec(),
-            threshold_level: s.threshold.map_or(-1, |t| t.level as i8),
-            threshold_voltage: s.threshold.and_then(|t| t.voltage).map_or(f32::NAN, |v| v as f32),
-            epsilon: s.epsilon,
-            episodes: s.episodes,
-            online_updates: s.updates,
-            learning_online: s.learning,
-            frozen: s.frozen,
-            rejected_readings: self.refused.count(),
-            battery_age: self.fresh.age_or_inf(Feed::Battery, now) as f32,
-            motion_state_age: self.fresh.age_or_inf(Feed::MotionState, now) as f32,
-            stale: self.fresh.stale_labels(),
-        });
+        self.status_pub.send(learner_msgs::energy_status(&self.online, self.refused.count(), &self.fresh, now));
     }
 
     fn reset(&mut self) -> Result<String, StoreError> {

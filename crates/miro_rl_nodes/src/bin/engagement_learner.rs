@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 
 use miro_e::touch::TouchEvent;
 use miro_rl_core::energy::EnergyAction;
-use miro_rl_core::engagement::{self, validate_person_id, EngagementLearner, Event, Input, MotionState, GUEST};
+use miro_rl_core::engagement::{validate_person_id, EngagementLearner, Event, Input, MotionState, GUEST};
 use miro_rl_core::error::Chain;
 use miro_rl_core::freshness::{Change, Freshness};
 use miro_rl_core::reorder::{Next, Reorder};
@@ -35,6 +35,7 @@ use miro_rl_core::time::{Clocked, RosTime};
 use miro_rl_core::vocab::{Feed, Mode, Vocab};
 use miro_rl_nodes::common::{self, set_bool, trigger, Clock, Periodic, Refusals, Shared, StartError, Topic};
 use miro_rl_nodes::iface::{engagement_learner::Params, topics};
+use miro_rl_nodes::learner_msgs;
 use miro_rl_nodes::msgs::{miro_rl_msgs, std_srvs};
 use miro_rl_store::persons::{load_person_tables, save_person_tables};
 use miro_rl_store::StoreError;
@@ -76,32 +77,10 @@ impl Node {
         self.learner.handle(input, t, &mut self.rng, &mut out);
         let now = self.learner.clock().unwrap_or(t);
         for e in &out {
-            match e {
-                Event::ActionChosen { person, state, action, probabilities, temperature } => {
-                    self.seq += 1;
-                    self.action_pub.send(miro_rl_msgs::EngagementAction {
-                        header: common::header(now, ""),
-                        seq: self.seq,
-                        person: person.clone(),
-                        state: state.label().into(),
-                        action: action.label().into(),
-                        probabilities: probabilities.to_vec(),
-                        temperature: *temperature,
-                    });
-                }
-                Event::EpisodeStarted { person } => {
-                    ros_info!("episode started with {person}");
-                }
-                Event::EpisodeEnded { person, steps, total_reward, reason } => {
-                    ros_info!("episode with {person} ended ({reason:?}) after {steps} steps, reward {total_reward}");
-                }
-                Event::StepEnded { person, state, action, reward, updated: true, q, .. } => {
-                    ros_info!("{person}: Q({state}, {action}) = {q:.2} after reward {reward}");
-                }
-                Event::StepEnded { .. } => {}
-                Event::TemperatureDiscounted { person, temperature } => {
-                    ros_info!("{person}: temperature now {temperature:.3}");
-                }
+            learner_msgs::log_event(e);
+            if let Some(m) = learner_msgs::engagement_action(e, self.seq + 1, now) {
+                self.seq += 1;
+                self.action_pub.send(m);
             }
         }
         if !out.is_empty() {
@@ -195,26 +174,10 @@ impl Node {
     }
 
     fn on_changes(&mut self) {
-        let changes = std::mem::take(&mut self.changes);
-        for c in &changes {
-            match *c {
-                Change::WentStale { input: Feed::Person, age } => {
-                    let age = age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"));
-                    ros_info!("no person seen {age}");
-                }
-                Change::WentStale { input, age } => {
-                    let age = age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"));
-                    ros_warn!("no valid {} {age}: stale", input.label());
-                }
-                Change::Recovered { input, gap } => {
-                    ros_info!("{} back after {gap:.1} s", input.label());
-                }
-            }
-        }
-        if !changes.is_empty() {
+        self.changes.iter().for_each(learner_msgs::log_engagement_change);
+        if !self.changes.is_empty() {
             self.publish_status();
         }
-        self.changes = changes;
         self.changes.clear();
     }
 
@@ -240,37 +203,7 @@ impl Node {
 
     fn publish_status(&self) {
         let now = common::ros_time();
-        let l = &self.learner;
-        let episode = l.episode();
-        let model = l.last_person().and_then(|p| l.model(p));
-        let mut q = vec![];
-        let mut probabilities = vec![];
-        if let Some(m) = model {
-            for s in MotionState::ALL {
-                q.extend_from_slice(m.table.row(s as usize));
-                probabilities.extend_from_slice(&m.probabilities(s));
-            }
-        }
-        self.status_pub.send(miro_rl_msgs::EngagementStatus {
-            header: common::header_now(""),
-            person: episode.map(|e| e.person.clone()).unwrap_or_default(),
-            state: episode.map_or(MotionState::Inactive, |e| e.state).label().into(),
-            action: episode.and_then(|e| e.current_action()).map(|a| a.label().to_string()).unwrap_or_default(),
-            paused: l.is_paused(),
-            frozen: l.is_frozen(),
-            episode_steps: episode.map_or(0, |e| e.steps),
-            temperature: model.map_or(f64::NAN, |m| m.temperature),
-            states: engagement::state_labels(),
-            actions: engagement::action_labels(),
-            q,
-            probabilities,
-            persons: l.models().map(|(id, _)| id.clone()).collect(),
-            rejected_inputs: self.refused.count(),
-            person_age: self.fresh.age_or_inf(Feed::Person, now) as f32,
-            energy_decision_age: self.fresh.age_or_inf(Feed::EnergyDecision, now) as f32,
-            motion_state_age: self.fresh.age_or_inf(Feed::MotionState, now) as f32,
-            stale: self.fresh.stale_labels(),
-        });
+        self.status_pub.send(learner_msgs::engagement_status(&self.learner, self.refused.count(), &self.fresh, now));
     }
 }
 

@@ -29,6 +29,7 @@ use miro_e::safety::SafetyEvent;
 use miro_e::touch::{TouchConfig, TouchDecoder, TouchEvent, UndefinedBits};
 use miro_e::vocab::{EnergyAction, EngageAction, Feed, SafetyStale, StatusEvent, Vocab};
 use miro_rl_core::freshness::{Freshness, Thresholds};
+use miro_rl_core::time::WallTime;
 use miro_rl_nodes::common::{self, param, Clock, Refusals, Shared, StartError, Topic};
 use miro_rl_nodes::msgs::{geometry_msgs, miro2_msg, miro_rl_msgs, nav_msgs, sensor_msgs, std_msgs};
 use miro_rl_nodes::supervise::xmlrpc;
@@ -57,7 +58,7 @@ struct Bridge {
     motion_changed: bool,
     refused: Refusals,
     /// The ages of the decisions acted on and of the percepts (the node's clock; ages only).
-    fresh: Freshness<Feed>,
+    fresh: Freshness<Feed, WallTime>,
     voltage_pub: Topic<miro_rl_msgs::BatteryVoltage>,
     touch_pub: Topic<miro_rl_msgs::TouchEvent>,
     motion_pub: Topic<miro_rl_msgs::MotionState>,
@@ -222,11 +223,11 @@ impl Bridge {
                 .map(|s| s.label().to_string())
                 .collect(),
             rejected: self.report.rejected,
-            energy_decision_age: self.fresh.age_or_inf(Feed::EnergyDecision, now) as f32,
-            engagement_action_age: self.fresh.age_or_inf(Feed::EngagementAction, now) as f32,
-            faces_age: self.fresh.age_or_inf(Feed::Faces, now) as f32,
-            ball_age: self.fresh.age_or_inf(Feed::Ball, now) as f32,
-            sound_age: self.fresh.age_or_inf(Feed::Sound, now) as f32,
+            energy_decision_age: self.fresh.age_or_inf(Feed::EnergyDecision, WallTime::from_secs(now)) as f32,
+            engagement_action_age: self.fresh.age_or_inf(Feed::EngagementAction, WallTime::from_secs(now)) as f32,
+            faces_age: self.fresh.age_or_inf(Feed::Faces, WallTime::from_secs(now)) as f32,
+            ball_age: self.fresh.age_or_inf(Feed::Ball, WallTime::from_secs(now)) as f32,
+            sound_age: self.fresh.age_or_inf(Feed::Sound, WallTime::from_secs(now)) as f32,
         });
     }
 
@@ -320,7 +321,7 @@ impl Bridge {
 
     /// A valid message of `feed` arrived now (its age on BehaviourStatus).
     fn seen(&mut self, feed: Feed) {
-        self.fresh.seen(feed, self.clock.now(), &mut Vec::new());
+        self.fresh.seen(feed, self.clock.wall(), &mut Vec::new());
     }
 
     fn on_decision(&mut self, action: &str) {
@@ -475,7 +476,7 @@ fn start() -> Result<(), StartError> {
         report: Report::default(),
         motion_changed: false,
         refused: Refusals::default(),
-        fresh: Freshness::new(0.0, &ages_only())?,
+        fresh: Freshness::new(WallTime::from_secs(0.0), &ages_only())?,
         voltage_pub: Topic::new("battery_voltage", 10)?,
         touch_pub: Topic::new("touch", 50)?,
         motion_pub: Topic::new("motion_state", 10)?,
