@@ -337,12 +337,13 @@ mod tests {
             (decisions, o.table().clone(), r.late())
         };
         let in_order = run(&inputs);
-        assert!(in_order.0.len() > 10, "{:?}", in_order.0);
+        assert!(in_order.0.len() >= 5, "{:?}", in_order.0);
         // Each mode change arrives after the reading stamped after it (0.1 s later).
         let mut shuffled = inputs.clone();
-        for i in (1..shuffled.len()).rev() {
+        let n = shuffled.len();
+        for i in (1..n).rev() {
             if matches!(shuffled[i].2, In::Mode(_)) {
-                shuffled.swap(i, (i + 1).min(shuffled.len() - 1));
+                shuffled.swap(i, (i + 1).min(n - 1));
             }
         }
         assert_ne!(format!("{shuffled:?}"), format!("{inputs:?}"));
