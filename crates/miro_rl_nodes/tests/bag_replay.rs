@@ -32,7 +32,9 @@ use std::process::Child;
 use std::time::{Duration, Instant};
 
 use faults::{merge, poll, signal, st, yaml_value, Core, Env, Node, RawSub};
-use miro_rl_nodes::msgs::miro_rl_msgs::{EnergyDecision, EnergyStatus, EngagementAction, EngagementStatus};
+use miro_rl_nodes::msgs::miro_rl_msgs::{
+    EnergyDecision, EnergyStatus, EngagementAction, EngagementStatus, MotionState,
+};
 use miro_rl_nodes::supervise::xmlrpc::{self, Value};
 
 const MOCK: &str = env!("CARGO_BIN_EXE_mock_miro");
@@ -282,6 +284,7 @@ fn live(bag: &Path) -> Outcome {
     let bridge_topics = t(&["battery_voltage", "touch", "motion_state"]);
     poll(Duration::from_secs(60), || registered(&env, &full("miro_bridge"), &bridge_topics, &[]).then_some(()))
         .unwrap_or_else(|| panic!("the bridge did not come up within 60 s:\n{}", bridge.log()));
+    let motion = connect::<MotionState>(&env, &full("motion_state"), "/bag_test_motion_state");
     // Its subscribers connect: the recorder to all three topics, each learner has taken a
     // motion state (the bridge reports one every few control ticks).
     poll(Duration::from_secs(30), || {
@@ -300,12 +303,11 @@ fn live(bag: &Path) -> Outcome {
     mock.interrupt(Duration::from_secs(15));
     std::thread::sleep(TAIL);
     bridge.interrupt(Duration::from_secs(15));
-    // The recorder has read the bridge's last messages once its connections from the bridge
-    // are gone (it reads to the end of a closed connection before dropping it).
-    poll(Duration::from_secs(20), || {
-        recorder_inbound(&env).filter(|i| bridge_topics.iter().all(|t| !i.contains(t))).map(|_| ())
-    })
-    .unwrap_or_else(|| panic!("the recorder kept its connections from the stopped bridge:\n{}", record.log()));
+    // The bridge has sent its last messages once it has closed its connections (what it sent
+    // before is on the recorder's and the learners' connections too). Any it sent after the
+    // recorder stops would be repeats of its last motion state, which decide nothing.
+    poll(Duration::from_secs(20), || motion.is_closed().then_some(()))
+        .unwrap_or_else(|| panic!("the stopped bridge kept its motion_state connection open:\n{}", bridge.log()));
     record.interrupt(Duration::from_secs(20));
     stop_learners(&mut learners);
     println!("live trial: {:.1} s from the mock's start to the recorder's stop", started.elapsed().as_secs_f64());
