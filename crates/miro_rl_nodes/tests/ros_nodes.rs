@@ -194,8 +194,9 @@ fn battery_table_survives_kill_9() {
         let data = g.dir.join("data");
         let table = data.join("energy.yaml");
         let mut a = args(&data, &ONLINE);
-        // Saves up to 100 times a second while it learns from every reading.
-        a.extend(["_save_period:=0.01".to_string(), "_status_rate:=100".to_string()]);
+        // Saves up to 100 times a second while it learns from every reading; status at the
+        // highest rate accepted (100 was silently taken as 50 before the clamp was removed).
+        a.extend(["_save_period:=0.01".to_string(), "_status_rate:=50".to_string()]);
         let status = Inbox::<miro_rl_msgs::EnergyStatus>::subscribe("/energy/status");
         let feed = Feeder::start(
             &publisher::<miro_rl_msgs::BatteryVoltage>("/battery_voltage"),
