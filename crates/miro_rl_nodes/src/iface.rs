@@ -102,7 +102,13 @@ pub struct TopicDoc {
 impl TopicDoc {
     /// The row for a topic `spec` of message type `T`.
     pub fn topic<T: rosrust::Message>(dir: Dir, spec: &Spec<T>) -> Self {
-        TopicDoc { dir, name: spec.doc_name(), ty: T::msg_type(), latched: spec.latched, about: spec.about.to_string() }
+        TopicDoc {
+            dir,
+            name: spec.doc_name(),
+            ty: T::msg_type(),
+            latched: spec.latched,
+            about: spec.about.to_string(),
+        }
     }
 }
 

@@ -23,7 +23,8 @@ pub const ENGAGEMENT_ACTION: Spec<miro_rl_msgs::EngagementAction> =
     Spec::relative("engagement/action", "each action chosen, with its person, state and probabilities");
 pub const ENGAGEMENT_STATUS: Spec<miro_rl_msgs::EngagementStatus> =
     Spec::relative("engagement/status", "the engagement level's episode, person, temperature and input ages").latched();
-pub const PERSON: Spec<miro_rl_msgs::Person> = Spec::relative("person", "who is in view (an enrolled id or _guest)");
+pub const PERSON: Spec<miro_rl_msgs::Person> =
+    Spec::relative("person", "who is in view (an enrolled id or _guest)");
 pub const FACES: Spec<miro_rl_msgs::Faces> = Spec::relative("faces", "the faces of each processed frame");
 pub const BALL: Spec<miro_rl_msgs::Ball> = Spec::relative("ball", "the ball, with bearing and range");
 pub const VISION_STATUS: Spec<miro_rl_msgs::VisionStatus> =
@@ -34,10 +35,8 @@ pub const AUDIO_LEVEL: Spec<miro_rl_msgs::AudioLevel> = Spec::relative("audio_le
 // ---- MiRo-E's cameras and microphones, read by relative name (the vision and hearing nodes run
 // in the robot's namespace).
 
-pub const CAML: Spec<sensor_msgs::CompressedImage> =
-    Spec::relative("sensors/caml/compressed", "left eye camera (JPEG)");
-pub const CAMR: Spec<sensor_msgs::CompressedImage> =
-    Spec::relative("sensors/camr/compressed", "right eye camera (JPEG)");
+pub const CAML: Spec<sensor_msgs::CompressedImage> = Spec::relative("sensors/caml/compressed", "left eye camera (JPEG)");
+pub const CAMR: Spec<sensor_msgs::CompressedImage> = Spec::relative("sensors/camr/compressed", "right eye camera (JPEG)");
 pub const MICS: Spec<std_msgs::Int16MultiArray> =
     Spec::relative("sensors/mics", "4 x 500 samples at 20 kHz, channel-major: left, right, centre, tail");
 pub const ODOM_RELATIVE: Spec<nav_msgs::Odometry> = Spec::relative("sensors/odom", "MiRo-E's odometry");
@@ -74,6 +73,5 @@ pub const MOCK_PRESENT: Spec<std_msgs::String> =
 pub const MOCK_BALL: Spec<std_msgs::Float32MultiArray> =
     Spec::relative("mock/ball", "where the mock's world has the ball: x, y (m)").latched();
 pub const MOCK_TELEPORT: Spec<geometry_msgs::Pose2D> = Spec::relative("mock/teleport", "test hook: move the robot");
-pub const MOCK_SET_BALL: Spec<std_msgs::Float32MultiArray> =
-    Spec::relative("mock/set_ball", "test hook: move the ball");
+pub const MOCK_SET_BALL: Spec<std_msgs::Float32MultiArray> = Spec::relative("mock/set_ball", "test hook: move the ball");
 pub const MOCK_PAUSE: Spec<std_msgs::String> = Spec::relative("mock/pause", "test hook: pause sensor streams");
