@@ -21,7 +21,7 @@ from miro2_msg.msg import BatteryState
 from miro_rl_msgs.msg import (BatteryVoltage, BehaviourStatus, EnergyDecision, EnergyStatus, EngagementStatus, Person,
                               TouchEvent)
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float32, Float32MultiArray, String, UInt16, UInt32MultiArray
+from std_msgs.msg import Float32MultiArray, String, UInt16, UInt32MultiArray
 
 from helpers import report, Latest, parse_summary, publisher as pub, wait_for
 
@@ -36,7 +36,7 @@ class BadInput(unittest.TestCase):
         cls.engagement = Latest("engagement/status", EngagementStatus)
         cls.touch = Latest("touch", TouchEvent)
         cls.relayed = Latest("battery_voltage", BatteryVoltage)
-        cls.voltage = pub("battery_voltage", Float32)
+        cls.voltage = pub("battery_voltage", BatteryVoltage)
         cls.battery = pub("/miro/sensors/battery", BatteryState)
         cls.head = pub("/miro/sensors/touch_head", UInt16)
         cls.person = pub("person", Person)
@@ -47,7 +47,9 @@ class BadInput(unittest.TestCase):
 
     def send_voltage(self, v, n=10):
         for _ in range(n):
-            self.voltage.publish(Float32(v))
+            msg = BatteryVoltage(voltage=v)
+            msg.header.stamp = rospy.Time.now()
+            self.voltage.publish(msg)
             time.sleep(0.01)
 
     @classmethod

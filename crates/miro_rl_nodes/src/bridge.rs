@@ -218,14 +218,14 @@ pub fn log(e: &Event) {
 pub fn status(
     ctl: &Controller,
     report: &Report,
-    fresh: &Freshness<Feed>,
+    fresh: &Freshness<Feed, WallTime>,
     event: StatusEvent,
     now: WallTime,
     stamp: RosTime,
 ) -> miro_rl_msgs::BehaviourStatus {
     let safety = ctl.safety();
     let gate = safety.gate(now);
-    let age = |f: Feed| fresh.age_or_inf(f, now.secs()) as f32;
+    let age = |f: Feed| fresh.age_or_inf(f, now) as f32;
     miro_rl_msgs::BehaviourStatus {
         header: common::header(stamp, ""),
         behaviour: ctl.behaviour().label().into(),

@@ -4,8 +4,8 @@
 pub mod bridge;
 pub mod common;
 pub mod iface;
+pub mod learner_msgs;
 pub mod msgs;
-pub mod reorder;
 pub mod worker;
 
 /// The supervisor every node runs under (its own crate: no ROS); [`worker`] is the node side.

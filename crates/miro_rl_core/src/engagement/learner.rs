@@ -9,6 +9,7 @@ use super::config::{EngagementConfig, UnknownPerson, GUEST};
 use super::person::{validate_person_id, PersonIdError, PersonModel};
 use super::{EngageAction, MotionState, N_ACTIONS};
 use crate::policy::Softmax;
+use crate::time::{Clocked, RosTime};
 
 /// What the learner is told.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,7 +76,7 @@ pub enum Event {
 struct Pending {
     state: MotionState,
     action: EngageAction,
-    started_at: f64,
+    started_at: RosTime,
 }
 
 /// The episode under way.
@@ -89,8 +90,18 @@ pub struct Episode {
     pub steps: u32,
     pub total_reward: f64,
     /// When the person was last seen.
-    pub last_seen: f64,
+    pub last_seen: RosTime,
     pending: Option<Pending>,
+    /// The last step, when it timed out unrewarded: a head pat stamped inside its window that
+    /// comes in late (after the next action began) is still credited to it.
+    timed_out: Option<TimedOut>,
+}
+
+/// A step that timed out unrewarded, and its table cell's value before that.
+#[derive(Debug, Clone, PartialEq)]
+struct TimedOut {
+    step: Pending,
+    q_before: f64,
 }
 
 impl Episode {
@@ -110,7 +121,13 @@ pub struct EngagementLearner {
     last_person: Option<String>,
     paused: bool,
     frozen: bool,
+    /// The learner's time: the latest input time handed to it (it never goes back).
+    clock: Option<RosTime>,
 }
+
+/// The name a stranger (a face the recogniser matched to no one, [`GUEST`]) is registered
+/// under with [`UnknownPerson::Register`]: `stranger-1`, `stranger-2`, ... (the first free one).
+pub const STRANGER_PREFIX: &str = "stranger-";
 
 impl EngagementLearner {
     /// A learner with a fresh table for every registered person (and the guest table when used).
@@ -122,7 +139,12 @@ impl EngagementLearner {
         if cfg.unknown_person == UnknownPerson::Guest {
             persons.insert(GUEST.to_string(), PersonModel::new(&cfg));
         }
-        EngagementLearner { cfg, persons, episode: None, last_person: None, paused: false, frozen: false }
+        EngagementLearner { cfg, persons, episode: None, last_person: None, paused: false, frozen: false, clock: None }
+    }
+
+    /// The learner's time: the latest input time handed to it (`None`: no input yet).
+    pub fn clock(&self) -> Option<RosTime> {
+        self.clock
     }
 
     pub fn config(&self) -> &EngagementConfig {
@@ -188,32 +210,50 @@ impl EngagementLearner {
         self.frozen = frozen;
     }
 
-    /// Which table a recognised id engages, or `None` when it is not engaged at all.
+    /// Which table a recognised id engages, or `None` when it is not engaged at all. A person
+    /// with a table engages it. A stranger ([`GUEST`]) follows `unknown_person`: the shared guest
+    /// table, nothing, or a table of their own under the first free [`STRANGER_PREFIX`] name. A
+    /// named person without a table (enrolled, but not in `persons`) is no stranger: they get a
+    /// table of their own, except under `ignore`; they never learn into the guest table.
     fn table_for(&mut self, id: &str) -> Option<String> {
         if self.persons.contains_key(id) && id != GUEST {
             return Some(id.to_string());
         }
-        match self.cfg.unknown_person {
-            UnknownPerson::Guest => Some(GUEST.to_string()),
-            UnknownPerson::Ignore => None,
-            UnknownPerson::Register => self.register(id).ok().map(|_| id.to_string()),
+        match (self.cfg.unknown_person, id == GUEST) {
+            (UnknownPerson::Ignore, _) => None,
+            (UnknownPerson::Guest, true) => Some(GUEST.to_string()),
+            (UnknownPerson::Register, true) => {
+                let free = (1..).map(|n| format!("{STRANGER_PREFIX}{n}")).find(|n| !self.persons.contains_key(n))?;
+                self.register(&free).ok().map(|_| free)
+            }
+            (UnknownPerson::Guest | UnknownPerson::Register, false) => self.register(id).ok().map(|_| id.to_string()),
         }
     }
 
-    /// Handles one input at time `now`: first ends the episode if its person has not been seen
-    /// for `person_timeout`, then takes the input, then advances: closes a step whose reward
-    /// window has passed, and chooses the next action when none is under way. An input at a time
+    /// Handles one input that happened at `now` (ROS time): first ends the episode if its person
+    /// has not been seen for `person_timeout`, then takes the input, then advances: closes a step
+    /// whose reward window has passed, and chooses the next action when none is under way. The
+    /// learner's own time never goes back: an input older than one already handled (a late one)
+    /// is handled at the latest time seen, except that a head pat rewards the step its own stamp
+    /// falls in (a late pat from before the step under way began rewards the step before, when
+    /// that one timed out unrewarded; otherwise nothing). An input at a time
     /// that is not a finite number is refused: nothing changes, nothing is learned.
-    pub fn handle<R: Rng + ?Sized>(&mut self, input: Input, now: f64, rng: &mut R, out: &mut Vec<Event>) {
-        if !now.is_finite() {
+    pub fn handle<R: Rng + ?Sized>(&mut self, input: Input, now: RosTime, rng: &mut R, out: &mut Vec<Event>) {
+        if !now.secs().is_finite() {
             return;
         }
+        let at = now;
+        let now = match self.clock {
+            Some(c) if c > now => c,
+            _ => now,
+        };
+        self.clock = Some(now);
         if self.episode.as_ref().is_some_and(|e| now > e.last_seen + self.cfg.person_timeout) {
             self.end_episode(EndReason::PersonLost, out);
         }
         match input {
             Input::PersonSeen(id) => match &mut self.episode {
-                Some(e) if e.seen_as == id => e.last_seen = e.last_seen.max(now),
+                Some(e) if e.seen_as == id => e.last_seen = if now > e.last_seen { now } else { e.last_seen },
                 Some(_) => {}
                 // `_guest` is a recogniser's word for a face that matches no one enrolled.
                 None if !self.paused && (id == GUEST || validate_person_id(&id).is_ok()) => {
@@ -228,6 +268,7 @@ impl EngagementLearner {
                             total_reward: 0.0,
                             last_seen: now,
                             pending: None,
+                            timed_out: None,
                         });
                     }
                 }
@@ -238,15 +279,16 @@ impl EngagementLearner {
                     self.end_episode(EndReason::PersonLost, out);
                 }
             }
+            // A head pat rewards the step whose window its stamp falls in: the one under way, or
+            // (a pat that came in late) the one before it, if that one timed out unrewarded.
             Input::HeadPat => {
                 let window = self.cfg.action_duration + self.cfg.reward_window;
-                let in_window = self
-                    .episode
-                    .as_ref()
-                    .and_then(|e| e.pending.as_ref())
-                    .is_some_and(|p| now >= p.started_at && now - p.started_at <= window);
-                if in_window && !self.paused {
+                let falls_in = |p: &Pending| at >= p.started_at && at - p.started_at <= window;
+                let e = self.episode.as_ref().filter(|_| !self.paused);
+                if e.and_then(|e| e.pending.as_ref()).is_some_and(falls_in) {
                     self.complete_step(true, out);
+                } else if e.and_then(|e| e.timed_out.as_ref()).is_some_and(|t| falls_in(&t.step)) {
+                    self.credit_timed_out(out);
                 }
             }
             Input::BodyPat => {
@@ -279,19 +321,19 @@ impl EngagementLearner {
     /// The next time at which the learner acts with no input: the step under way times out
     /// unrewarded, or the episode's person counts as gone. Past it, call [`Self::handle`] with
     /// [`Input::Tick`]; `None`: nothing is pending (wait for input).
-    pub fn deadline(&self) -> Option<f64> {
+    pub fn deadline(&self) -> Option<RosTime> {
         let e = self.episode.as_ref()?;
         let lost = e.last_seen + self.cfg.person_timeout;
-        Some(self.step_deadline().map_or(lost, |d| d.min(lost)))
+        Some(self.step_deadline().map_or(lost, |d| d.earliest(lost)))
     }
 
     /// Time at which the step under way times out unrewarded, if one is.
-    pub fn step_deadline(&self) -> Option<f64> {
+    pub fn step_deadline(&self) -> Option<RosTime> {
         let p = self.episode.as_ref()?.pending.as_ref()?;
         Some(p.started_at + self.cfg.action_duration + self.cfg.reward_window)
     }
 
-    fn advance<R: Rng + ?Sized>(&mut self, now: f64, rng: &mut R, out: &mut Vec<Event>) {
+    fn advance<R: Rng + ?Sized>(&mut self, now: RosTime, rng: &mut R, out: &mut Vec<Event>) {
         if self.paused || self.episode.is_none() {
             return;
         }
@@ -330,7 +372,42 @@ impl EngagementLearner {
         e.total_reward += reward;
         let model = self.persons.get_mut(&e.person).expect("episode person has a model");
         model.steps += 1;
+        let q_before = model.table.get(p.state as usize, p.action as usize);
+        e.timed_out = (!rewarded).then(|| TimedOut { step: p.clone(), q_before });
         if updated {
+            model.table.update(
+                p.state as usize,
+                p.action as usize,
+                reward,
+                Some(next_state as usize),
+                self.cfg.learning_rate,
+                self.cfg.discount,
+            );
+        }
+        out.push(Event::StepEnded {
+            person: e.person.clone(),
+            state: p.state,
+            action: p.action,
+            reward,
+            next_state,
+            updated,
+            q: model.table.get(p.state as usize, p.action as usize),
+        });
+    }
+
+    /// A late head pat for the step that timed out unrewarded: the step is learned as if the pat
+    /// had come in time (its cell back to its value before the unrewarded update, if there was
+    /// one, then the rewarded update); the action under way is not touched.
+    fn credit_timed_out(&mut self, out: &mut Vec<Event>) {
+        let reward = self.cfg.head_pat_reward;
+        let updated = !self.frozen;
+        let Some(e) = self.episode.as_mut() else { return };
+        let Some(TimedOut { step: p, q_before }) = e.timed_out.take() else { return };
+        e.total_reward += reward;
+        let next_state = p.action.motion();
+        let model = self.persons.get_mut(&e.person).expect("episode person has a model");
+        if updated {
+            model.table.set(p.state as usize, p.action as usize, q_before);
             model.table.update(
                 p.state as usize,
                 p.action as usize,

@@ -28,7 +28,7 @@ struct Bridge {
     motion_changed: bool,
     refused: Refusals,
     /// The ages of the decisions acted on and of the percepts (wall clock; ages only).
-    fresh: Freshness<Feed>,
+    fresh: Freshness<Feed, WallTime>,
     out: Outputs,
 }
 
@@ -84,7 +84,7 @@ impl Bridge {
 
     /// A valid message of `feed` arrived now (its age on BehaviourStatus).
     fn seen(&mut self, feed: Feed) {
-        self.fresh.seen(feed, self.clock.now(), &mut Vec::new());
+        self.fresh.seen(feed, self.clock.wall(), &mut Vec::new());
     }
 
     /// One percept message: its inputs handed over, its feed refreshed when valid.
@@ -170,7 +170,7 @@ fn start() -> Result<(), StartError> {
         report: Report::default(),
         motion_changed: false,
         refused: Refusals::default(),
-        fresh: Freshness::new(0.0, &bridge::ages_only())?,
+        fresh: Freshness::new(WallTime::from_secs(0.0), &bridge::ages_only())?,
         out: Outputs::new(&robot)?,
         clock,
     });
