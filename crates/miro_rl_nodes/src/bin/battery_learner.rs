@@ -21,6 +21,7 @@
 use std::path::{Path, PathBuf};
 
 use miro_e::limits::check_voltage;
+use miro_rl_core::energy::online::Rule;
 use miro_rl_core::energy::{self, Decision, EnergyConfig, Mode, OnlineEnergy, Step, Trained};
 use miro_rl_core::freshness::{Change, Freshness};
 use miro_rl_core::reorder::{Next, Reorder};
@@ -111,7 +112,7 @@ impl Node {
                     let decided = at + self.inbox.window();
                     self.on_changes(changes, decided);
                     let step = match input {
-                        In::Volts(v) => self.online.reading(v, &mut self.rng),
+                        In::Volts(v) => self.online.reading_at(v, at, &mut self.rng),
                         In::Mode(m) => self.online.set_mode(m, &mut self.rng),
                     };
                     self.publish(step, decided);
@@ -177,7 +178,15 @@ impl Node {
     fn publish(&mut self, step: Option<Step>, t: RosTime) {
         let Some(Step { decision: d, changed, reason }) = step else { return };
         if changed {
-            ros_info!("decision: {} ({reason})", d.action);
+            // The safety rule (level 0: always go and charge) is outside the learning: a warning.
+            match d.rule {
+                Some(Rule::Safety) => {
+                    ros_warn!("decision: {} ({reason})", d.action);
+                }
+                _ => {
+                    ros_info!("decision: {} ({reason})", d.action);
+                }
+            }
             self.reason = reason.clone();
             self.send_decision(&d, reason, t);
         }
