@@ -37,5 +37,5 @@ world:
   ball: {x: 0.9, y: 0.3}  # the ball on the floor (or null); vx, vy to roll it; the cameras draw it here too
   noise_rms: 60.0         # microphones' background noise, counts of 32768
   sounds:                 # sound sources: noise bursts (a clap) or a voice-like tone, now and then
-    - {x: 1.0, y: 1.2, z: 0.4, kind: noise, first: 3.0, every: 5.0, duration: 0.2, level: 2500.0}
+    - {x: 1.0, y: 1.2, z: 0.4, kind: noise, first: 3.0, every: 5.0, duration: 0.2, level: 2500.0, f0: 180.0}
     - {x: -0.5, y: -1.0, z: 1.2, kind: voice, first: 5.5, every: 9.0, duration: 0.6, level: 1500.0, f0: 180.0}

@@ -272,15 +272,15 @@ fn start() -> Result<(), StartError> {
         w.wake();
     })?;
     let n = node.clone();
-    let _save = rosrust::service::<std_srvs::Trigger, _>("~save", move |_| Ok(trigger(n.lock().save())))?;
+    let _save = rosrust::service::<std_srvs::Trigger, _>(&topics::SAVE.resolve(""), move |_| Ok(trigger(n.lock().save())))?;
     let (n, w) = (node.clone(), node.clone());
-    let _reset = rosrust::service::<std_srvs::Trigger, _>("~reset", move |_| {
+    let _reset = rosrust::service::<std_srvs::Trigger, _>(&topics::RESET.resolve(""), move |_| {
         let r = trigger(n.lock().reset());
         w.wake();
         Ok(r)
     })?;
     let (n, w) = (node.clone(), node.clone());
-    let _freeze = rosrust::service::<std_srvs::SetBool, _>("~freeze", move |req| {
+    let _freeze = rosrust::service::<std_srvs::SetBool, _>(&topics::FREEZE.resolve(""), move |req| {
         let r = set_bool(n.lock().freeze(req.data));
         w.wake();
         Ok(r)

@@ -108,6 +108,9 @@ pub fn doc() -> NodeDoc {
             TopicDoc::topic(Dir::Subscribes, &topics::MOTION_STATE),
             TopicDoc::topic(Dir::Publishes, &topics::ENERGY_DECISION),
             TopicDoc::topic(Dir::Publishes, &topics::ENERGY_STATUS),
+            TopicDoc::topic(Dir::Serves, &topics::SAVE),
+            TopicDoc::topic(Dir::Serves, &topics::RESET),
+            TopicDoc::topic(Dir::Serves, &topics::FREEZE),
         ],
     )
 }

@@ -88,6 +88,9 @@ pub fn doc() -> NodeDoc {
             TopicDoc::topic(Dir::Subscribes, &topics::MOTION_STATE),
             TopicDoc::topic(Dir::Publishes, &topics::ENGAGEMENT_ACTION),
             TopicDoc::topic(Dir::Publishes, &topics::ENGAGEMENT_STATUS),
+            TopicDoc::topic(Dir::Serves, &topics::SAVE),
+            TopicDoc::topic(Dir::Serves, &topics::RESET),
+            TopicDoc::topic(Dir::Serves, &topics::FREEZE),
         ],
     )
 }

@@ -3,7 +3,7 @@
 //! nodes share is the same constant in both lists, so its name and type cannot drift apart.
 
 use super::Spec;
-use crate::msgs::{geometry_msgs, miro2_msg, miro_rl_msgs, nav_msgs, sensor_msgs, std_msgs};
+use crate::msgs::{geometry_msgs, miro2_msg, miro_rl_msgs, nav_msgs, sensor_msgs, std_msgs, std_srvs};
 
 // ---- The suite's own topics (relative to the robot's namespace; remappable).
 
@@ -79,3 +79,9 @@ pub const MOCK_SET_BALL: Spec<std_msgs::Float32MultiArray> =
 pub const MOCK_PAUSE: Spec<std_msgs::String> = Spec::relative("mock/pause", "test hook: pause sensor streams");
 pub const MOCK_SUMMARY: Spec<std_msgs::String> =
     Spec::relative("mock/summary", "the mock's key=value figures: battery, pose, falls, margins, users").latched();
+
+// ---- The learners' services (private: `~save` of each learner).
+
+pub const SAVE: Spec<std_srvs::Trigger> = Spec::private("save", "save the table(s) now");
+pub const RESET: Spec<std_srvs::Trigger> = Spec::private("reset", "start the table(s) again");
+pub const FREEZE: Spec<std_srvs::SetBool> = Spec::private("freeze", "true: exploit only, no learning; false: learn again");
