@@ -134,7 +134,7 @@ impl<I> Reorder<I> {
         let tick = self.tick_at(deadline).filter(|t| *t <= watermark);
         let input = self.pending.keys().next().copied().filter(|k| k.t <= watermark || self.is_late(k));
         match (tick, input) {
-            (Some(at), k) if k.map_or(true, |k| at < k.t && !self.is_late(&k)) => {
+            (Some(at), k) if k.is_none_or(|k| at < k.t && !self.is_late(&k)) => {
                 self.ticked = Some(at);
                 self.taken = Some(self.taken.map_or(at, |t| if at > t { at } else { t }));
                 Some(Next::Tick { at })

@@ -180,7 +180,11 @@ fn node_reference_matches_the_code() {
             }
             for r in &rows {
                 if cells(r).last().is_none_or(|m| m.is_empty()) {
-                    problems.push(format!("{}: {what}: `{}` has no meaning written", doc.node, unquote(&cells(r)[key_cell])));
+                    problems.push(format!(
+                        "{}: {what}: `{}` has no meaning written",
+                        doc.node,
+                        unquote(&cells(r)[key_cell])
+                    ));
                 }
             }
         }
@@ -231,9 +235,8 @@ fn check_config<P: DeserializeOwned + miro_rl_core::config::Validate + Default>(
             match defaults.get(k.as_str()) {
                 _ if SITE_FACTS.contains(&(*f, k.as_str())) => {}
                 None => problems.push(format!("config/{f}: `{k}` is not a param of {node}")),
-                Some(d) if !same(d, &v) => {
-                    problems.push(format!("config/{f}: `{k}` is {v}, but {node}'s default is {d} (write defaults once)"))
-                }
+                Some(d) if !same(d, &v) => problems
+                    .push(format!("config/{f}: `{k}` is {v}, but {node}'s default is {d} (write defaults once)")),
                 Some(_) => {}
             }
         }
@@ -251,7 +254,9 @@ fn config_files_hold_the_defaults() {
     let mut problems = Vec::new();
     for (doc, files) in nodes() {
         match doc.node {
-            "battery_learner" => check_config::<iface::battery_learner::Params>(doc.node, files, &doc.params, &mut problems),
+            "battery_learner" => {
+                check_config::<iface::battery_learner::Params>(doc.node, files, &doc.params, &mut problems)
+            }
             "engagement_learner" => {
                 check_config::<iface::engagement_learner::Params>(doc.node, files, &doc.params, &mut problems)
             }

@@ -221,8 +221,9 @@ fn learners_come_back_from_kill_9() {
         let mut i = 0u64;
         while !*q2.lock().unwrap() {
             let header = std_msgs::Header { stamp: rosrust::now(), ..Default::default() };
-            let _ = volts.send(miro_rl_msgs::BatteryVoltage { header, voltage: if i % 2 == 0 { 5.3 } else { 4.5 } });
-            if i % 20 == 0 {
+            let _ = volts
+                .send(miro_rl_msgs::BatteryVoltage { header, voltage: if i.is_multiple_of(2) { 5.3 } else { 4.5 } });
+            if i.is_multiple_of(20) {
                 let _ = person.send(miro_rl_msgs::Person { id: "alice".into(), confidence: 0.9, ..Default::default() });
             }
             if i % 60 == 30 {

@@ -52,7 +52,7 @@ fn volts(v: f32) -> miro_rl_msgs::BatteryVoltage {
 /// Alternating levels 6 and 2 (with smoothing 1 and no hysteresis every reading is a new state,
 /// so an online learner makes one Q-update per reading).
 fn alternating(i: u64) -> miro_rl_msgs::BatteryVoltage {
-    volts(if i % 2 == 0 { 5.3 } else { 4.5 })
+    volts(if i.is_multiple_of(2) { 5.3 } else { 4.5 })
 }
 
 const ONLINE: [&str; 4] =

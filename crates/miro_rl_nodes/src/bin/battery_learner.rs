@@ -283,11 +283,15 @@ fn start() -> Result<(), StartError> {
         w.wake();
     })?;
     let n = node.clone();
-    let _save = rosrust::service::<std_srvs::Trigger, _>(&topics::SAVE.resolve(""), move |_| Ok(trigger(n.lock().save())))?;
+    let _save =
+        rosrust::service::<std_srvs::Trigger, _>(&topics::SAVE.resolve(""), move |_| Ok(trigger(n.lock().save())))?;
     let n = node.clone();
-    let _reset = rosrust::service::<std_srvs::Trigger, _>(&topics::RESET.resolve(""), move |_| Ok(trigger(n.lock().reset())))?;
+    let _reset =
+        rosrust::service::<std_srvs::Trigger, _>(&topics::RESET.resolve(""), move |_| Ok(trigger(n.lock().reset())))?;
     let n = node.clone();
-    let _freeze = rosrust::service::<std_srvs::SetBool, _>(&topics::FREEZE.resolve(""), move |r| Ok(set_bool(n.lock().freeze(r.data))))?;
+    let _freeze = rosrust::service::<std_srvs::SetBool, _>(&topics::FREEZE.resolve(""), move |r| {
+        Ok(set_bool(n.lock().freeze(r.data)))
+    })?;
 
     // Inputs and status in ROS time, saves on the monotonic clock; `wait_for` follows sim time
     // and shutdown or a callback wakes it.

@@ -272,7 +272,8 @@ fn start() -> Result<(), StartError> {
         w.wake();
     })?;
     let n = node.clone();
-    let _save = rosrust::service::<std_srvs::Trigger, _>(&topics::SAVE.resolve(""), move |_| Ok(trigger(n.lock().save())))?;
+    let _save =
+        rosrust::service::<std_srvs::Trigger, _>(&topics::SAVE.resolve(""), move |_| Ok(trigger(n.lock().save())))?;
     let (n, w) = (node.clone(), node.clone());
     let _reset = rosrust::service::<std_srvs::Trigger, _>(&topics::RESET.resolve(""), move |_| {
         let r = trigger(n.lock().reset());

@@ -5,12 +5,6 @@ use std::time::{Duration, Instant};
 
 use miro_rl_core::time::{Clocked, RosTime, WallTime};
 
-/// ROS time now, in seconds: the system clock, or `/clock` under `/use_sim_time` (0 until the
-/// first `/clock` message). See the module docs.
-pub fn ros_now() -> f64 {
-    rosrust::now().seconds()
-}
-
 /// Whether this node runs on simulated time (`/use_sim_time` true when it started, as rosrust
 /// read it at init).
 pub fn sim_time() -> bool {
@@ -18,20 +12,27 @@ pub fn sim_time() -> bool {
     *SIM.get_or_init(|| rosrust::param("/use_sim_time").and_then(|p| p.get::<bool>().ok()).unwrap_or(false))
 }
 
-/// How far ahead of ROS time now a stamp may be before it counts as another host's clock.
+/// How far ahead of ROS time now a stamp may be before it counts as another host's clock (s).
 pub const MAX_AHEAD: f64 = 1.0;
 
-/// The time of an input, in ROS seconds: its header `stamp`, or ROS time now when the stamp is
-/// 0 (`rostopic pub`, a publisher that does not stamp) or more than [`MAX_AHEAD`] ahead of now
+/// ROS time now ([`RosTime`]): the system clock, or `/clock` under `/use_sim_time` (0 until the
+/// first `/clock` message). See the module docs.
+pub fn ros_time() -> RosTime {
+    RosTime::from_secs(rosrust::now().seconds())
+}
+
+/// The time of an input ([`RosTime`]): its header `stamp`, or ROS time now when the stamp is 0
+/// (`rostopic pub`, a publisher that does not stamp) or more than [`MAX_AHEAD`] ahead of now
 /// (another host's clock is ahead: run chrony or NTP). Both fallbacks warn, at most every 10 s.
-pub fn input_time(stamp: rosrust::Time, what: &str) -> f64 {
-    let now = ros_now();
+/// The one stamp guard of the suite: every node takes its inputs' times through it.
+pub fn input_stamp(stamp: rosrust::Time, what: &str) -> RosTime {
+    let now = ros_time();
     if stamp.sec == 0 && stamp.nsec == 0 {
         rosrust::ros_warn_throttle!(10.0, "{what} without a header stamp: using the time it arrived");
         return now;
     }
-    let t = stamp.seconds();
-    if now > 0.0 && t > now + MAX_AHEAD {
+    let t = RosTime::from_secs(stamp.seconds());
+    if now.secs() > 0.0 && t - now > MAX_AHEAD {
         rosrust::ros_warn_throttle!(
             10.0,
             "{what} stamped {:.3} s ahead of this host's ROS time (are the hosts' clocks synchronised?): \
@@ -43,44 +44,14 @@ pub fn input_time(stamp: rosrust::Time, what: &str) -> f64 {
     t
 }
 
-/// A time in ROS seconds as a header stamp.
-pub fn stamp(t: f64) -> rosrust::Time {
-    rosrust::Time::from_nanos((t.max(0.0) * 1e9).round() as i64)
-}
-
-/// A header stamped `t` (ROS seconds) in frame `frame_id` (empty: none applies).
-pub fn header_at(t: f64, frame_id: &str) -> crate::msgs::std_msgs::Header {
-    crate::msgs::std_msgs::Header { stamp: stamp(t), frame_id: frame_id.into(), ..Default::default() }
-}
-
-/// A header stamped with ROS time now, in frame `frame_id`.
-pub fn header_now(frame_id: &str) -> crate::msgs::std_msgs::Header {
-    crate::msgs::std_msgs::Header { stamp: rosrust::now(), frame_id: frame_id.into(), ..Default::default() }
-}
-
-// ---- Typed time (miro_rl_core::time): the forms new code uses. The f64 forms above are being
-// retired node by node; once no node uses them they go.
-
-/// ROS time now ([`RosTime`]): the system clock, or `/clock` under `/use_sim_time`.
-pub fn ros_time() -> RosTime {
-    RosTime::from_secs(rosrust::now().seconds())
-}
-
-/// The time of an input ([`RosTime`]): its header `stamp`, or ROS time now when the stamp is 0
-/// or more than [`MAX_AHEAD`] ahead of now (both warn, throttled). The one stamp guard of the
-/// suite: every node takes its inputs' times through it.
-pub fn input_stamp(stamp: rosrust::Time, what: &str) -> RosTime {
-    RosTime::from_secs(input_time(stamp, what))
-}
-
 /// A [`RosTime`] as a header stamp (times before 0 are 0).
 pub fn ros_stamp(t: RosTime) -> rosrust::Time {
-    stamp(t.secs())
+    rosrust::Time::from_nanos((t.secs().max(0.0) * 1e9).round() as i64)
 }
 
 /// A header stamped `t` in frame `frame_id` (empty: none applies).
 pub fn header(t: RosTime, frame_id: &str) -> crate::msgs::std_msgs::Header {
-    header_at(t.secs(), frame_id)
+    crate::msgs::std_msgs::Header { stamp: ros_stamp(t), frame_id: frame_id.into(), ..Default::default() }
 }
 
 /// The longest a [`Shared::wait_until`] sleeps on a deadline in ROS time before it looks at the
@@ -147,36 +118,8 @@ impl WallRate {
     }
 }
 
-/// Something done every `period` seconds (0 or less: never): saves, status reports.
-#[derive(Debug)]
-pub struct Every {
-    period: f64,
-    last: f64,
-}
-
-impl Every {
-    pub fn new(period: f64) -> Self {
-        Every { period, last: 0.0 }
-    }
-
-    /// True (and the period starts over) when one is due at `now`.
-    pub fn due(&mut self, now: f64) -> bool {
-        if self.period > 0.0 && now - self.last >= self.period {
-            self.last = now;
-            true
-        } else {
-            false
-        }
-    }
-
-    /// When the next one is due.
-    pub fn next(&self) -> Option<f64> {
-        (self.period > 0.0).then_some(self.last + self.period)
-    }
-}
-
 /// Something done every `period` seconds on one clock ([`RosTime`] or [`WallTime`]; 0 or
-/// less: never): saves, status reports. The typed form of [`Every`].
+/// less: never): saves, status reports.
 #[derive(Debug)]
 pub struct Periodic<C: Clocked> {
     period: f64,

@@ -4,7 +4,7 @@
 //! does: take the node's state ([`Shared`]) and publish ([`Topic`]).
 //!
 //! Time, in one place:
-//! - **ROS time** ([`ros_now`], [`input_time`]) drives everything a node decides or learns: it is
+//! - **ROS time** ([`ros_time`], [`input_stamp`]) drives everything a node decides or learns: it is
 //!   the system clock, or under `/use_sim_time` the `/clock` topic (rosrust 0.9 reads
 //!   `/use_sim_time` once at init and then subscribes to `/clock` itself; until the first `/clock`
 //!   message ROS time is 0). The learners feed their cores the *header stamp* of each input (the

@@ -1,7 +1,6 @@
 //! Params: the node's one parameter struct read from `~` whole, errors that name the key and
 //! the config file; the robot name and data folder.
 
-use std::error::Error;
 use std::path::PathBuf;
 
 use miro_rl_core::config::{ConfigError, Validate};
@@ -48,32 +47,6 @@ pub fn moved(old: &str, new: &str) -> Result<(), NodeError> {
         }),
         _ => Ok(()),
     }
-}
-
-/// Checks params the node read one by one into `value`: a refused field `k` is named as the
-/// private param `~k`.
-pub fn check_params<T: Validate>(value: &T) -> Result<(), NodeError> {
-    value
-        .validate("")
-        .map_err(|e: ConfigError| NodeError::BadParam { name: resolved(&format!("~{}", e.key)), problem: e.problem })
-}
-
-/// A config section loaded by `<rosparam>` under `name` (e.g. `~energy`), validated with key
-/// path `key`; the defaults when unset. Errors name the key and, when the launch file passes
-/// `~config_file`, the file it came from.
-pub fn config_section<T: DeserializeOwned + Validate + Default>(name: &str, key: &str) -> Result<T, NodeError> {
-    let file: String = param("~config_file", String::new())?;
-    let fail = |source: Box<dyn Error>| NodeError::Config {
-        file: Some(file.clone()).filter(|f| !f.is_empty()),
-        name: resolved(name),
-        source,
-    };
-    let value: T = match rosrust::param(name) {
-        Some(p) if is_set(&p) => p.get::<T>().map_err(|e| fail(ConfigError::new(key, e.to_string()).into()))?,
-        _ => T::default(),
-    };
-    value.validate(key).map_err(|e| fail(e.into()))?;
-    Ok(value)
 }
 
 /// Keys of a node's private namespace that are about the params rather than params of the node:

@@ -54,7 +54,7 @@ impl<T> Shared<T> {
         wall: Option<Instant>,
     ) -> MutexGuard<'a, T> {
         let slice = if sim_time() { SIM_SLICE } else { WALL_SLICE };
-        let ros = ros.map(|t| Duration::from_secs_f64((t - ros_now()).clamp(0.0, 3600.0)).min(slice));
+        let ros = ros.map(|t| Duration::from_secs_f64((t - ros_time().secs()).clamp(0.0, 3600.0)).min(slice));
         let wall = wall.map(|t| t.saturating_duration_since(Instant::now()));
         let cv = &self.0 .1;
         match ros.into_iter().chain(wall).min() {

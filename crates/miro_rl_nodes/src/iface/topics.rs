@@ -84,4 +84,5 @@ pub const MOCK_SUMMARY: Spec<std_msgs::String> =
 
 pub const SAVE: Spec<std_srvs::Trigger> = Spec::private("save", "save the table(s) now");
 pub const RESET: Spec<std_srvs::Trigger> = Spec::private("reset", "start the table(s) again");
-pub const FREEZE: Spec<std_srvs::SetBool> = Spec::private("freeze", "true: exploit only, no learning; false: learn again");
+pub const FREEZE: Spec<std_srvs::SetBool> =
+    Spec::private("freeze", "true: exploit only, no learning; false: learn again");
