@@ -139,7 +139,7 @@ mod tests {
     #[test]
     fn the_doc_lists_the_topics_and_every_param() {
         let d = doc();
-        assert_eq!(d.topics.len(), 4);
+        assert_eq!(d.topics.len(), 7);
         assert!(d.params.iter().any(|(k, v)| k == "status_rate" && v == "1.0"), "{:?}", d.params);
         assert!(d.params.iter().any(|(k, _)| k == "energy/learning/discount"));
     }

@@ -117,7 +117,7 @@ mod tests {
     #[test]
     fn the_doc_lists_the_topics_and_every_param() {
         let d = doc();
-        assert_eq!(d.topics.len(), 6);
+        assert_eq!(d.topics.len(), 9);
         assert!(d.params.iter().any(|(k, v)| k == "engagement/person_timeout" && v == "5.0"), "{:?}", d.params);
     }
 }
