@@ -137,17 +137,18 @@ class BadInput(unittest.TestCase):
         self.assertTrue(wait_for(lambda: self.engagement.msg.rejected_inputs >= want, 5),
                         "rejected_inputs %d, want %d" % (self.engagement.msg.rejected_inputs, want))
         self.assertEqual(self.engagement.msg.person, "", "a refused person started an episode")
-        # An unknown (valid) face engages as the guest and never gets, or touches, a table of its own.
+        # A valid id that is not in `persons` is someone the recogniser knows (enrolled in its
+        # gallery) but the learner was not told of: under `unknown_person: guest` they get a table
+        # of their own and never learn into the guests' shared one.
         for _ in range(10):
             self.person.publish(Person(id="mallory", confidence=0.9))
             time.sleep(0.05)
-        self.assertTrue(wait_for(lambda: self.engagement.msg.person != "", 5), "no episode with an unknown face")
+        self.assertTrue(wait_for(lambda: self.engagement.msg.person != "", 5), "no episode with mallory")
         s = self.engagement.msg
-        report("unknown face engaged as %r; persons with tables: %s" % (s.person, list(s.persons)))
-        self.assertNotEqual(s.person, "mallory")
-        self.assertNotIn("mallory", s.persons)
+        report("mallory engaged as %r; persons with tables: %s" % (s.person, list(s.persons)))
+        self.assertEqual(s.person, "mallory")
+        self.assertIn("mallory", s.persons)
         data_dir = rospy.get_param("~data_dir")
-        self.assertFalse(os.path.exists(os.path.join(data_dir, "engagement_mallory.yaml")))
         # Registered persons get a table at start, saved at once: it must exist and still be blank.
         alice = os.path.join(data_dir, "engagement_alice.yaml")
         self.assertTrue(os.path.isfile(alice), "%s is missing: the learner saves every table at start" % alice)
@@ -180,6 +181,11 @@ class BadInput(unittest.TestCase):
 
     def test_garbage_energy_decisions(self):
         # The test plays the battery learner: go to dock pauses engagement and sends the bridge home.
+        # The suite's own battery learner publishes on the same topic: once its battery data has
+        # gone stale (no reading for 5 s) it has re-sent its decision in force and then stays
+        # silent until readings come back, so the decisions below are the last ones sent.
+        self.assertTrue(wait_for(lambda: "battery" in self.energy.msg.stale, 15),
+                        "the battery learner's data never went stale")
         self.energy_decision.publish(EnergyDecision(action=EnergyDecision.ACTION_GO_TO_DOCK))
         self.assertTrue(wait_for(lambda: self.engagement.msg.paused, 5), "go_to_dock did not pause engagement")
         docking = (BehaviourStatus.BEHAVIOUR_GO_TO_DOCK, BehaviourStatus.BEHAVIOUR_DOCKED)

@@ -11,10 +11,7 @@ use miro_rl_core::vocab::Feed;
 use crate::common;
 use crate::msgs::miro_rl_msgs;
 
-/// "for 2.5 s", or "since the start" when nothing has come yet.
-pub fn age_text(age: Option<f64>) -> String {
-    age.map_or("since the start".to_string(), |a| format!("for {a:.1} s"))
-}
+pub use miro_rl_core::energy::node::age_text;
 
 /// The energy level's status at `now`; `rejected`: readings refused so far.
 pub fn energy_status(

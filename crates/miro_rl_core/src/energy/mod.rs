@@ -10,6 +10,7 @@
 pub mod analysis;
 pub mod config;
 pub mod env;
+pub mod node;
 pub mod online;
 pub mod soak;
 #[cfg(test)]

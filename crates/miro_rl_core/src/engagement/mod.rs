@@ -13,6 +13,7 @@
 
 pub mod config;
 pub mod learner;
+pub mod node;
 pub mod person;
 #[cfg(test)]
 mod tests;

@@ -32,6 +32,45 @@ impl<T> Shared<T> {
         self.0 .1.notify_all();
     }
 
+    /// Serves a declared service: each request is answered by `on` with the state locked, then
+    /// the main loop is woken.
+    pub fn serve<S: rosrust::ServicePair>(
+        &self,
+        spec: &crate::iface::Spec<S>,
+        on: impl Fn(&mut T, S::Request) -> S::Response + Send + Sync + 'static,
+    ) -> Result<rosrust::Service, super::NodeError>
+    where
+        T: Send + 'static,
+    {
+        let me = self.clone();
+        let name = spec.resolve("");
+        rosrust::service::<S, _>(&name, move |req| {
+            let answer = on(&mut me.lock(), req);
+            me.wake();
+            Ok(answer)
+        })
+        .map_err(|e| super::NodeError::Advertise { topic: name.clone(), source: Box::new(e) })
+    }
+
+    /// Subscribes to a declared topic: each message is handed to `on` with the state locked,
+    /// then the main loop is woken (its deadlines may have moved).
+    pub fn subscribe<M: rosrust::Message>(
+        &self,
+        spec: &crate::iface::Spec<M>,
+        robot: &str,
+        queue: usize,
+        on: impl Fn(&mut T, M) + Send + 'static,
+    ) -> Result<rosrust::Subscriber, super::NodeError>
+    where
+        T: Send + 'static,
+    {
+        let me = self.clone();
+        super::subscribe(spec, robot, queue, move |m| {
+            on(&mut me.lock(), m);
+            me.wake();
+        })
+    }
+
     /// Releases the state until [`Self::wake`] or `until` (`None`: until woken).
     pub fn wait<'a>(&'a self, guard: MutexGuard<'a, T>, until: Option<Instant>) -> MutexGuard<'a, T> {
         let cv = &self.0 .1;

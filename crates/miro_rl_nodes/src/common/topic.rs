@@ -95,3 +95,16 @@ pub fn trigger<E: Error + 'static>(result: Result<String, E>) -> crate::msgs::st
 pub fn set_bool(message: String) -> crate::msgs::std_srvs::SetBoolRes {
     crate::msgs::std_srvs::SetBoolRes { success: true, message }
 }
+
+/// Logs how a save went: `what: <message>` at info level, or `what: save failed: <causes>` as a
+/// warning (a periodic save, the save at shutdown).
+pub fn log_save<E: Error + 'static>(what: &str, saved: Result<String, E>) {
+    match saved {
+        Ok(m) => {
+            rosrust::ros_info!("{what}: {m}");
+        }
+        Err(e) => {
+            rosrust::ros_warn!("{what}: save failed: {}", Chain(&e));
+        }
+    }
+}

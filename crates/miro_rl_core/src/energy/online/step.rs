@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-use super::{analysis, decide, Decision, OnlineEnergy, Rule, Step};
+use super::{analysis, Decision, OnlineEnergy, Rule, Step};
 use crate::energy::{state_index, EnergyAction, Mode, MAX_LEVEL};
 use crate::time::RosTime;
 
@@ -221,11 +221,22 @@ impl OnlineEnergy {
     }
 
     /// The table's decision in the current state, before rules and exploration.
+    /// At the tracker's `level` (after hysteresis), which may differ from the one the voltage
+    /// alone maps to: the Q-values are that level's row.
     fn read_table(&self, level: u8) -> Decision {
         let voltage = self.tracker.voltage().unwrap_or(f64::NAN);
-        let mut d = decide(&self.table, &self.cfg.voltage_map, voltage, self.mode);
-        d.level = level;
-        d
+        let s = state_index(self.mode, level);
+        let row = self.table.row(s);
+        Decision {
+            action: EnergyAction::from_index(self.table.greedy(s)),
+            mode: self.mode,
+            level,
+            voltage,
+            q_play: row[EnergyAction::Play as usize],
+            q_dock: row[EnergyAction::GoToDock as usize],
+            explored: false,
+            rule: None,
+        }
     }
 
     /// Decides in the current state: a rule if one holds, else the table (a tie keeps the

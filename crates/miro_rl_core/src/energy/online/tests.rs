@@ -369,3 +369,27 @@ fn a_robot_waiting_to_leave_the_dock_at_level_0_is_kept_there() {
     let s = o.reading(4.1, &mut rng).unwrap();
     assert_eq!((s.decision.action, s.decision.rule), (EnergyAction::GoToDock, Some(Rule::Safety)));
 }
+
+#[test]
+fn a_decision_reads_the_row_of_the_level_it_reports_regression() {
+    // With hysteresis the tracker's level can stay above the one the voltage alone maps to: at
+    // 4.39 V (level 1 by the map, within 0.02 V of the 4.4 V boundary) the level is still 2. The
+    // decision used to take its action and Q-values from level 1's row while reporting level 2
+    // (seen in ros_nodes: "level 2 (4.39 V) ... Q(go_to_dock) 650.9 > Q(play) -182.5").
+    let cfg =
+        OnlineConfig { learn_online: false, online_epsilon: 0.0, voltage_smoothing: 1.0, voltage_hysteresis: 0.02 };
+    let t = trained(0);
+    let mut o = OnlineEnergy::new(t.clone(), EnergyConfig::default(), cfg, 200);
+    let mut rng = rng();
+    let mut clock = 0.0;
+    for v in [5.3, 5.1, 4.9, 4.7, 4.5, 4.41, 4.39] {
+        clock += 1.0;
+        let _ = o.reading_at(v, RosTime::from_secs(clock), &mut rng);
+        if let Some(d) = o.decision() {
+            let s = state_index(d.mode, d.level);
+            assert_eq!((d.q_play, d.q_dock), (t.get(s, 0), t.get(s, 1)), "at {v} V: {d:?}");
+            assert_eq!(d.action, EnergyAction::from_index(t.greedy(s)), "at {v} V: {d:?}");
+        }
+    }
+    assert_eq!(o.decision().map(|d| d.level), Some(2), "hysteresis holds level 2 at 4.39 V");
+}
