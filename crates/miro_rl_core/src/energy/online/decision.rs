@@ -56,7 +56,12 @@ impl Rule {
 /// The runtime policy: the greedy action for a live voltage (already checked to be a sane,
 /// finite reading) and the robot's motion state. No rule is applied here.
 pub fn decide(table: &QTable, map: &VoltageMap, voltage: f64, mode: Mode) -> Decision {
-    let level = map.level(voltage);
+    decide_at(table, mode, map.level(voltage), voltage)
+}
+
+/// The greedy decision in state (`mode`, `level`), reporting `voltage`: `level` is the one the
+/// caller tracks (after hysteresis, which may differ from the one `voltage` alone maps to).
+pub fn decide_at(table: &QTable, mode: Mode, level: u8, voltage: f64) -> Decision {
     let s = state_index(mode, level);
     let row = table.row(s);
     Decision {

@@ -29,7 +29,7 @@ use rand::Rng;
 
 pub use clock::StepClock;
 pub use config::OnlineConfig;
-pub use decision::{decide, Decision, Rule};
+pub use decision::{decide, decide_at, Decision, Rule};
 
 use step::{Depletion, StepUnderWay};
 

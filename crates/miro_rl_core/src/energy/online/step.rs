@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-use super::{analysis, Decision, OnlineEnergy, Rule, Step};
+use super::{analysis, decide_at, Decision, OnlineEnergy, Rule, Step};
 use crate::energy::{state_index, EnergyAction, Mode, MAX_LEVEL};
 use crate::time::RosTime;
 
@@ -224,19 +224,7 @@ impl OnlineEnergy {
     /// At the tracker's `level` (after hysteresis), which may differ from the one the voltage
     /// alone maps to: the Q-values are that level's row.
     fn read_table(&self, level: u8) -> Decision {
-        let voltage = self.tracker.voltage().unwrap_or(f64::NAN);
-        let s = state_index(self.mode, level);
-        let row = self.table.row(s);
-        Decision {
-            action: EnergyAction::from_index(self.table.greedy(s)),
-            mode: self.mode,
-            level,
-            voltage,
-            q_play: row[EnergyAction::Play as usize],
-            q_dock: row[EnergyAction::GoToDock as usize],
-            explored: false,
-            rule: None,
-        }
+        decide_at(&self.table, self.mode, level, self.tracker.voltage().unwrap_or(f64::NAN))
     }
 
     /// Decides in the current state: a rule if one holds, else the table (a tie keeps the
